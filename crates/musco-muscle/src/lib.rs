@@ -1,0 +1,8 @@
+//! Hill-type muscle-tendon models, as OpenSim 4.6 defines them.
+//!
+//! Each model is a set of pure functions of explicit inputs (parameters,
+//! states, path length and speed) so it can be tested against OpenSim and
+//! finite differences without a multibody system.
+
+pub mod thelen_2003;
+pub mod millard_2012;
