@@ -1,0 +1,1 @@
+//! Multibody and muscle dynamics for musco models.
