@@ -1,0 +1,27 @@
+//! The musco `Model`: an immutable description of a musculoskeletal system
+//! (bodies with mass properties, joints as function-based spatial
+//! transforms, generalised coordinates, coordinate couplers, muscles with
+//! their geometry paths and wrap objects, coordinate actuators), imported
+//! from OpenSim `.osim` files.
+//!
+//! A model is parsed and validated once; simulation state lives elsewhere
+//! (`musco-dynamics::Data`).
+
+pub mod error;
+pub mod function;
+pub mod math;
+pub mod model;
+pub mod osim;
+mod params;
+
+pub use error::ModelError;
+pub use function::{Function, SimmSpline};
+pub use math::{Mat33, Transform, Vec3};
+pub use model::*;
+
+impl Model {
+    /// Reads and validates an OpenSim `.osim` model file.
+    pub fn from_osim_file(path: impl AsRef<std::path::Path>) -> Result<Model, ModelError> {
+        osim::from_osim_file(path.as_ref())
+    }
+}

@@ -1,0 +1,283 @@
+//! The immutable `Model`: what musco simulates, in flat per-body,
+//! per-coordinate and per-force arrays, with OpenSim's names.
+
+use crate::function::Function;
+use crate::math::{Mat33, Transform, Vec3};
+use std::path::PathBuf;
+
+/// Index of a body; 0 is ground.
+pub type BodyIndex = usize;
+
+/// A rigid body. Inertia is about the centre of mass, in the body frame.
+#[derive(Clone, Debug)]
+pub struct Body {
+    pub name: String,
+    /// mass [kg]
+    pub mass: f64,
+    /// centre of mass in the body frame [m]
+    pub com: Vec3,
+    /// inertia about the centre of mass, body frame [kg·m²]
+    pub inertia: Mat33,
+}
+
+/// Which OpenSim joint type a joint came from (all are represented by the
+/// same function-based spatial transform).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointKind {
+    Weld,
+    Pin,
+    Slider,
+    Custom,
+}
+
+/// One of the six axes of a spatial transform: a rotation (first three) or
+/// translation (last three) along `axis`, of amount `function(q[coord])`.
+#[derive(Clone, Debug)]
+pub struct TransformAxis {
+    /// unit axis, in the joint's parent frame F (rotations are applied in order)
+    pub axis: Vec3,
+    pub function: Function,
+    /// index into `Joint::coords` of the coordinate driving this axis, or None if constant
+    pub coord: Option<usize>,
+}
+
+/// A joint: the child body moves relative to the parent through the
+/// transform X_FM(q) = [R(θ1,a1)·R(θ2,a2)·R(θ3,a3), Σ tₖ·aₖ] of OpenSim's
+/// CustomJoint / Simbody's FunctionBased mobilizer, with generalised speeds
+/// equal to the coordinate derivatives (u = q̇).
+#[derive(Clone, Debug)]
+pub struct Joint {
+    pub name: String,
+    pub kind: JointKind,
+    pub parent: BodyIndex,
+    pub child: BodyIndex,
+    /// joint frame F in the parent body frame
+    pub x_pf: Transform,
+    /// joint frame M in the child body frame
+    pub x_cm: Transform,
+    /// model coordinate indices, in mobilizer order
+    pub coords: Vec<usize>,
+    /// rotation1..3, translation1..3
+    pub axes: [TransformAxis; 6],
+}
+
+/// Whether a coordinate is an angle or a length (OpenSim's MotionType).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MotionType {
+    Rotational,
+    Translational,
+    Coupled,
+}
+
+/// A generalised coordinate with OpenSim's properties.
+#[derive(Clone, Debug)]
+pub struct Coordinate {
+    pub name: String,
+    pub joint: usize,
+    pub motion_type: MotionType,
+    /// default value [rad or m]
+    pub default_value: f64,
+    /// default speed [rad/s or m/s]
+    pub default_speed: f64,
+    /// [min, max] [rad or m]
+    pub range: [f64; 2],
+    pub clamped: bool,
+    pub locked: bool,
+    /// prescribed motion q(t) when `prescribed` is set
+    pub prescribed: Option<Function>,
+}
+
+/// OpenSim's CoordinateCouplerConstraint: q_dep = scale · f(q_indep).
+#[derive(Clone, Debug)]
+pub struct CoordinateCoupler {
+    pub name: String,
+    pub independent: usize,
+    pub dependent: usize,
+    pub function: Function,
+    pub scale: f64,
+}
+
+/// A path point on a body.
+#[derive(Clone, Debug)]
+pub struct PathPoint {
+    pub name: String,
+    pub body: BodyIndex,
+    /// transform of the point's parent frame in the body frame
+    pub x_bf: Transform,
+    /// location in the parent frame [m] (for a MovingPathPoint: unused)
+    pub location: Vec3,
+    pub kind: PathPointKind,
+}
+
+/// The three kinds of OpenSim path point.
+#[derive(Clone, Debug)]
+pub enum PathPointKind {
+    Fixed,
+    /// active while coordinate ∈ [range₀ − 1e-5, range₁ + 1e-5]
+    Conditional { coord: usize, range: [f64; 2] },
+    /// location components are functions of coordinates (evaluated at the
+    /// coordinate clamped to its range, as OpenSim does)
+    Moving { x: MovingComponent, y: MovingComponent, z: MovingComponent },
+}
+
+/// One component of a MovingPathPoint location.
+#[derive(Clone, Debug)]
+pub struct MovingComponent {
+    pub function: Function,
+    pub coord: Option<usize>,
+}
+
+/// Geometry of a wrap object, in its own frame.
+#[derive(Clone, Debug, PartialEq)]
+pub enum WrapGeometry {
+    /// radius and length [m], axis along z
+    Cylinder { radius: f64, length: f64 },
+    /// semi-axes [m]
+    Ellipsoid { dimensions: Vec3 },
+    Sphere { radius: f64 },
+}
+
+/// A wrap object fixed to a body.
+#[derive(Clone, Debug)]
+pub struct WrapObject {
+    pub name: String,
+    pub body: BodyIndex,
+    /// wrap frame in the body frame
+    pub x_bw: Transform,
+    pub geometry: WrapGeometry,
+    /// OpenSim's quadrant string ("all", "x", "-y", ...)
+    pub quadrant: String,
+    pub active: bool,
+}
+
+/// A PathWrap: which wrap object a path wraps over and how.
+#[derive(Clone, Debug)]
+pub struct PathWrap {
+    pub name: String,
+    pub wrap_object: usize,
+    /// "hybrid", "midpoint" or "axial"
+    pub method: String,
+    /// 1-based point range, or [-1, -1] for the whole path
+    pub range: [i32; 2],
+}
+
+/// A muscle's path.
+#[derive(Clone, Debug, Default)]
+pub struct GeometryPath {
+    pub points: Vec<PathPoint>,
+    pub wraps: Vec<PathWrap>,
+}
+
+/// Raw text of a property, with its line, kept until the muscle model
+/// validates it.
+#[derive(Clone, Debug)]
+pub struct RawProperty {
+    pub name: String,
+    pub value: String,
+    pub line: u32,
+}
+
+/// Properties of a muscle-curve sub-object (Millard's curves).
+#[derive(Clone, Debug)]
+pub struct RawObject {
+    pub type_name: String,
+    pub name: String,
+    pub line: u32,
+    pub properties: Vec<RawProperty>,
+}
+
+/// The muscle model a muscle uses, with its validated parameters.
+#[derive(Clone, Debug)]
+pub enum MuscleModel {
+    Thelen2003(musco_muscle::thelen_2003::Thelen2003Params),
+    /// Millard2012EquilibriumMuscle properties, validated when the model is built
+    Millard2012 { properties: Vec<RawProperty>, curves: Vec<RawObject> },
+}
+
+/// A path actuator with a Hill-type muscle model.
+#[derive(Clone, Debug)]
+pub struct Muscle {
+    pub name: String,
+    pub applies_force: bool,
+    pub min_control: f64,
+    pub max_control: f64,
+    pub path: GeometryPath,
+    pub model: MuscleModel,
+}
+
+/// OpenSim's CoordinateActuator: generalised force = optimal_force · control.
+#[derive(Clone, Debug)]
+pub struct CoordinateActuator {
+    pub name: String,
+    pub coord: usize,
+    pub optimal_force: f64,
+    pub min_control: f64,
+    pub max_control: f64,
+    pub applies_force: bool,
+}
+
+/// An actuator in the model's force set, in file order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Actuator {
+    /// index into `Model::muscles`
+    Muscle(usize),
+    /// index into `Model::coordinate_actuators`
+    Coordinate(usize),
+}
+
+/// The immutable model. Build it once (`Model::from_osim_file`), then
+/// allocate per-run data from it.
+#[derive(Clone, Debug)]
+pub struct Model {
+    pub name: String,
+    pub file: PathBuf,
+    /// gravity in ground [m/s²]
+    pub gravity: Vec3,
+    /// bodies; index 0 is ground
+    pub bodies: Vec<Body>,
+    /// joints in a parent-before-child order; joint i moves body `joints[i].child`
+    pub joints: Vec<Joint>,
+    /// for each body, the joint that moves it (None for ground)
+    pub body_joint: Vec<Option<usize>>,
+    /// coordinates in OpenSim's order (joint set order, then coordinate order)
+    pub coordinates: Vec<Coordinate>,
+    pub couplers: Vec<CoordinateCoupler>,
+    pub wrap_objects: Vec<WrapObject>,
+    pub muscles: Vec<Muscle>,
+    pub coordinate_actuators: Vec<CoordinateActuator>,
+    /// all actuators in force-set order
+    pub actuators: Vec<Actuator>,
+    /// path of each coordinate's joint in OpenSim's component tree ("/jointset/<joint>")
+    pub joint_paths: Vec<String>,
+}
+
+impl Model {
+    /// Number of generalised coordinates (= speeds).
+    pub fn nq(&self) -> usize {
+        self.coordinates.len()
+    }
+    /// Number of muscles.
+    pub fn na(&self) -> usize {
+        self.muscles.len()
+    }
+    /// Number of actuators (controls).
+    pub fn nu(&self) -> usize {
+        self.actuators.len()
+    }
+    pub fn coordinate_index(&self, name: &str) -> Option<usize> {
+        self.coordinates.iter().position(|c| c.name == name)
+    }
+    pub fn muscle_index(&self, name: &str) -> Option<usize> {
+        self.muscles.iter().position(|m| m.name == name)
+    }
+    pub fn body_index(&self, name: &str) -> Option<usize> {
+        self.bodies.iter().position(|b| b.name == name)
+    }
+    /// Name of an actuator.
+    pub fn actuator_name(&self, a: Actuator) -> &str {
+        match a {
+            Actuator::Muscle(i) => &self.muscles[i].name,
+            Actuator::Coordinate(i) => &self.coordinate_actuators[i].name,
+        }
+    }
+}

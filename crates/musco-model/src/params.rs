@@ -1,0 +1,106 @@
+//! Muscle parameters from `.osim` properties, validated once at import.
+
+use crate::error::ModelError;
+use crate::model::{MuscleModel, RawObject, RawProperty};
+use crate::osim::{Ctx, Props};
+use musco_muscle::thelen_2003::Thelen2003Params;
+
+fn parse_num(ctx: &Ctx, p: &Props, rp: &RawProperty) -> Result<f64, ModelError> {
+    let bad = || ModelError::Invalid {
+        file: ctx.file.clone(),
+        line: rp.line,
+        component_type: p.ctype.clone(),
+        name: p.name.clone(),
+        field: rp.name.clone(),
+        message: format!("expected a number, found '{}'", rp.value),
+    };
+    rp.value.trim().parse::<f64>().map_err(|_| bad())
+}
+
+fn parse_flag(ctx: &Ctx, p: &Props, rp: &RawProperty) -> Result<bool, ModelError> {
+    match rp.value.trim() {
+        "true" | "1" => Ok(true),
+        "false" | "0" => Ok(false),
+        v => Err(ModelError::Invalid {
+            file: ctx.file.clone(),
+            line: rp.line,
+            component_type: p.ctype.clone(),
+            name: p.name.clone(),
+            field: rp.name.clone(),
+            message: format!("expected true or false, found '{v}'"),
+        }),
+    }
+}
+
+/// Builds the muscle model of a muscle element from its properties.
+pub(crate) fn muscle_model(ctx: &Ctx, p: &Props, raw: &[RawProperty], curves: &[RawObject]) -> Result<MuscleModel, ModelError> {
+    match p.ctype.as_str() {
+        "Thelen2003Muscle" => thelen(ctx, p, raw, curves),
+        "Millard2012EquilibriumMuscle" => Ok(MuscleModel::Millard2012 { properties: raw.to_vec(), curves: curves.to_vec() }),
+        _ => Err(ctx.unsupported(p.node, "ForceSet")),
+    }
+}
+
+fn thelen(ctx: &Ctx, p: &Props, raw: &[RawProperty], curves: &[RawObject]) -> Result<MuscleModel, ModelError> {
+    if let Some(c) = curves.first() {
+        return Err(ModelError::Invalid {
+            file: ctx.file.clone(),
+            line: c.line,
+            component_type: p.ctype.clone(),
+            name: p.name.clone(),
+            field: c.type_name.clone(),
+            message: "Thelen2003Muscle has no curve objects".into(),
+        });
+    }
+    let mut t = Thelen2003Params::default();
+    let mut min_control_set = false;
+    for rp in raw {
+        let v = || parse_num(ctx, p, rp);
+        match rp.name.as_str() {
+            "max_isometric_force" => t.max_isometric_force = v()?,
+            "optimal_fiber_length" => t.optimal_fiber_length = v()?,
+            "tendon_slack_length" => t.tendon_slack_length = v()?,
+            "pennation_angle_at_optimal" => t.pennation_angle_at_optimal = v()?,
+            "max_contraction_velocity" => t.max_contraction_velocity = v()?,
+            "activation_time_constant" => t.activation_time_constant = v()?,
+            "deactivation_time_constant" => t.deactivation_time_constant = v()?,
+            "FmaxTendonStrain" => t.fmax_tendon_strain = v()?,
+            "FmaxMuscleStrain" => t.fmax_muscle_strain = v()?,
+            "KshapeActive" => t.kshape_active = v()?,
+            "KshapePassive" => t.kshape_passive = v()?,
+            "Af" => t.af = v()?,
+            "Flen" => t.flen = v()?,
+            "fv_linear_extrap_threshold" => t.fv_linear_extrap_threshold = v()?,
+            "maximum_pennation_angle" => t.maximum_pennation_angle = v()?,
+            "minimum_activation" => t.minimum_activation = v()?,
+            "default_activation" => t.default_activation = v()?,
+            "default_fiber_length" => t.default_fiber_length = v()?,
+            "ignore_tendon_compliance" => t.ignore_tendon_compliance = parse_flag(ctx, p, rp)?,
+            "ignore_activation_dynamics" => t.ignore_activation_dynamics = parse_flag(ctx, p, rp)?,
+            // Used only to scale PathActuator forces, which muscles override.
+            "optimal_force" => {
+                v()?;
+            }
+            _ => {
+                return Err(ModelError::Invalid {
+                    file: ctx.file.clone(),
+                    line: rp.line,
+                    component_type: p.ctype.clone(),
+                    name: p.name.clone(),
+                    field: rp.name.clone(),
+                    message: format!("unknown property '{}' for Thelen2003Muscle", rp.name),
+                })
+            }
+        }
+        let _ = &mut min_control_set;
+    }
+    t.min_control = p.f64_or("min_control", t.min_control)?;
+    t.max_control = p.f64_or("max_control", t.max_control)?;
+    t.validate().map_err(|m| p.err(p.node, field_of(&m), m.clone()))?;
+    Ok(MuscleModel::Thelen2003(t))
+}
+
+/// The field named at the start of a validation message ("field: ...").
+fn field_of(msg: &str) -> &str {
+    msg.split(|c: char| c == ':' || c.is_whitespace()).next().unwrap_or("")
+}
