@@ -1,1 +1,33 @@
-//! Multibody and muscle dynamics for musco models.
+//! musco-dynamics: forward dynamics of musculoskeletal models.
+//!
+//! Solves M(q)·q̈ + C(q,u)·u + g(q) = τ(muscles, actuators) − Gᵀλ with
+//! G·q̈ = b for the holonomic constraints, where the joints are OpenSim's
+//! function-based spatial transforms (u = q̇), muscles are Hill-type
+//! models whose tendon tension acts along their wrapped geometry paths,
+//! and the muscle states (activation, fibre length) follow their own
+//! first-order dynamics. Integration is Kutta–Merson with Simbody's error
+//! control.
+//!
+//! Algorithms are free functions over `(&Model, &mut Data)`; `Data` holds
+//! every mutable quantity and workspace so that steps do not allocate.
+
+pub mod analysis;
+pub mod constraints;
+pub mod crba;
+pub mod data;
+pub mod forward;
+pub mod kinematics;
+pub mod linalg;
+pub mod muscle;
+pub mod path;
+pub mod plant;
+pub mod rk_merson;
+pub mod rnea;
+pub mod spatial;
+pub mod state;
+
+pub use data::Data;
+pub use forward::{forward_dynamics, fwd_kinematics, DynamicsError};
+pub use plant::{simulate, ControlTable, PartialSimulation, Plant, SimulateOptions, SimulationError, Trajectory};
+pub use rk_merson::{RkMerson, RkMersonSettings};
+pub use state::StateLayout;

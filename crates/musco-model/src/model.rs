@@ -73,6 +73,7 @@ pub enum MotionType {
 #[derive(Clone, Debug)]
 pub struct Coordinate {
     pub name: String,
+    /// index of its joint in `Model::joints`
     pub joint: usize,
     pub motion_type: MotionType,
     /// default value [rad or m]
@@ -247,8 +248,6 @@ pub struct Model {
     pub coordinate_actuators: Vec<CoordinateActuator>,
     /// all actuators in force-set order
     pub actuators: Vec<Actuator>,
-    /// path of each coordinate's joint in OpenSim's component tree ("/jointset/<joint>")
-    pub joint_paths: Vec<String>,
 }
 
 impl Model {

@@ -339,11 +339,14 @@ fn build_model(ctx: &Ctx, mn: Node) -> Result<Model, ModelError> {
             parse_body(&mut b, bn)?;
         }
     }
-    let (joints, coordinates, joint_paths) = match mp.get("JointSet") {
+    let (joints, mut coordinates) = match mp.get("JointSet") {
         Some(js) => parse_joints(&mut b, js)?,
-        None => (Vec::new(), Vec::new(), Vec::new()),
+        None => (Vec::new(), Vec::new()),
     };
-    let (joints, body_joint) = order_tree(ctx, mn, &b.bodies, joints)?;
+    let (joints, body_joint, new_index) = order_tree(ctx, mn, &b.bodies, joints)?;
+    for c in coordinates.iter_mut() {
+        c.joint = new_index[c.joint];
+    }
 
     let mut couplers = Vec::new();
     if let Some(cs) = mp.get("ConstraintSet") {
@@ -388,7 +391,6 @@ fn build_model(ctx: &Ctx, mn: Node) -> Result<Model, ModelError> {
         muscles,
         coordinate_actuators,
         actuators,
-        joint_paths,
     };
     Ok(model)
 }
@@ -609,7 +611,7 @@ fn function_property(ctx: &Ctx, n: Node, field: &str, owner_type: &str, owner: &
     Ok(None)
 }
 
-type JointsOut = (Vec<Joint>, Vec<Coordinate>, Vec<String>);
+type JointsOut = (Vec<Joint>, Vec<Coordinate>);
 
 fn zero_axes(coord_axis: Option<(usize, Vec3)>) -> [TransformAxis; 6] {
     let ex = Vec3::new(1.0, 0.0, 0.0);
@@ -627,7 +629,6 @@ fn parse_joints(b: &mut Builder, js: Node) -> Result<JointsOut, ModelError> {
     let ctx = b.ctx;
     let mut joints = Vec::new();
     let mut coords: Vec<Coordinate> = Vec::new();
-    let mut joint_paths = Vec::new();
     struct Pending {
         idx: usize,
         parent_socket: String,
@@ -745,7 +746,6 @@ fn parse_joints(b: &mut Builder, js: Node) -> Result<JointsOut, ModelError> {
             coords: jcoords,
             axes,
         });
-        joint_paths.push(jpath);
     }
     for pj in pending {
         let jn_name = joints[pj.idx].name.clone();
@@ -765,7 +765,7 @@ fn parse_joints(b: &mut Builder, js: Node) -> Result<JointsOut, ModelError> {
         j.child = cf.body;
         j.x_cm = cf.x_bf;
     }
-    Ok((joints, coords, joint_paths))
+    Ok((joints, coords))
 }
 
 /// Reads a CustomJoint's SpatialTransform; returns the six axes and the
@@ -834,7 +834,9 @@ fn parse_spatial_transform(ctx: &Ctx, jp: &Props, st: Node, raw: &[RawCoord]) ->
 }
 
 /// Orders joints parent-before-child from ground; each body needs exactly one joint.
-fn order_tree(ctx: &Ctx, mn: Node, bodies: &[Body], joints: Vec<Joint>) -> Result<(Vec<Joint>, Vec<Option<usize>>), ModelError> {
+type Tree = (Vec<Joint>, Vec<Option<usize>>, Vec<usize>);
+
+fn order_tree(ctx: &Ctx, mn: Node, bodies: &[Body], joints: Vec<Joint>) -> Result<Tree, ModelError> {
     let nb = bodies.len();
     let mut by_child: Vec<Option<usize>> = vec![None; nb];
     for (i, j) in joints.iter().enumerate() {
@@ -873,13 +875,17 @@ fn order_tree(ctx: &Ctx, mn: Node, bodies: &[Body], joints: Vec<Joint>) -> Resul
             return Err(ctx.invalid(mn, "Joint", &j.name, "socket_parent_frame", "joint is not connected to ground"));
         }
     }
+    let mut new_index = vec![0; joints.len()];
+    for (new, &old) in order.iter().enumerate() {
+        new_index[old] = new;
+    }
     let mut slots: Vec<Option<Joint>> = joints.into_iter().map(Some).collect();
     let ordered: Vec<Joint> = order.iter().map(|&i| slots[i].take().expect("joint placed once")).collect();
     let mut body_joint = vec![None; nb];
     for (i, j) in ordered.iter().enumerate() {
         body_joint[j.child] = Some(i);
     }
-    Ok((ordered, body_joint))
+    Ok((ordered, body_joint, new_index))
 }
 
 fn parse_constraint(b: &Builder, coords: &[Coordinate], cn: Node) -> Result<Option<CoordinateCoupler>, ModelError> {

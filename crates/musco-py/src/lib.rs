@@ -1,1 +1,196 @@
+//! `musco._native`: Python bindings of the musco engine. Nothing but
+//! bindings: conversions, error mapping (one place, real exception classes
+//! with structured attributes) and GIL release around long calls.
 
+use musco_dynamics::{analysis, simulate, ControlTable, Data, RkMersonSettings, SimulateOptions, SimulationError};
+use musco_model::{Model, ModelError};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+pyo3::create_exception!(_native, MuscoModelError, PyValueError, "Invalid or unsupported model file.");
+pyo3::create_exception!(_native, MuscoSimulationError, PyRuntimeError, "A simulation stopped early; .time and .states hold what was computed.");
+
+fn model_error(py: Python<'_>, e: &ModelError) -> PyErr {
+    let err = MuscoModelError::new_err(e.to_string());
+    let v = err.value(py);
+    let _ = v.setattr("file", e.file().display().to_string());
+    let (ct, name) = e.component().map(|(a, b)| (Some(a.to_string()), Some(b.to_string()))).unwrap_or((None, None));
+    let _ = v.setattr("component_type", ct);
+    let _ = v.setattr("component", name);
+    let _ = v.setattr("field", e.field().map(str::to_string));
+    let _ = v.setattr("line", e.line());
+    err
+}
+
+/// A musculoskeletal model loaded from an OpenSim `.osim` file.
+#[pyclass(name = "NativeModel", module = "musco._native", frozen)]
+struct NativeModel {
+    model: Arc<Model>,
+}
+
+fn check_q(model: &Model, q: &[f64]) -> PyResult<()> {
+    if q.len() != model.nq() {
+        return Err(PyValueError::new_err(format!("q has {} values but the model has {} coordinates", q.len(), model.nq())));
+    }
+    if let Some(i) = q.iter().position(|v| !v.is_finite()) {
+        return Err(PyValueError::new_err(format!("q[{i}] ({}) is not finite", model.coordinates[i].name)));
+    }
+    Ok(())
+}
+
+#[pymethods]
+impl NativeModel {
+    /// Reads and validates an `.osim` file; raises ModelError naming the
+    /// file, component, field and line on bad input.
+    #[staticmethod]
+    fn from_osim(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let r = py.detach(|| Model::from_osim_file(&path));
+        match r {
+            Ok(m) => Ok(NativeModel { model: Arc::new(m) }),
+            Err(e) => Err(model_error(py, &e)),
+        }
+    }
+    #[getter]
+    fn name(&self) -> String {
+        self.model.name.clone()
+    }
+    #[getter]
+    fn file(&self) -> String {
+        self.model.file.display().to_string()
+    }
+    #[getter]
+    fn coordinate_names(&self) -> Vec<String> {
+        self.model.coordinates.iter().map(|c| c.name.clone()).collect()
+    }
+    #[getter]
+    fn state_names(&self) -> Vec<String> {
+        musco_dynamics::StateLayout::new(&self.model).names(&self.model)
+    }
+    #[getter]
+    fn actuator_names(&self) -> Vec<String> {
+        self.model.actuators.iter().map(|a| self.model.actuator_name(*a).to_string()).collect()
+    }
+    #[getter]
+    fn muscle_names(&self) -> Vec<String> {
+        self.model.muscles.iter().map(|m| m.name.clone()).collect()
+    }
+    #[getter]
+    fn body_names(&self) -> Vec<String> {
+        self.model.bodies.iter().map(|b| b.name.clone()).collect()
+    }
+    /// Default coordinate values [rad or m].
+    fn default_q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.model.coordinates.iter().map(|c| c.default_value).collect::<Vec<_>>().into_pyarray(py)
+    }
+    /// Coordinate ranges, shape (nq, 2).
+    fn coordinate_ranges<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let rows: Vec<Vec<f64>> = self.model.coordinates.iter().map(|c| c.range.to_vec()).collect();
+        PyArray2::from_vec2(py, &rows).map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
+    /// Forward simulation from the default pose with equilibrated muscles.
+    /// Returns (time, states) with states in `state_names` order.
+    #[pyo3(signature = (times, controls, t_end, accuracy, report_interval, t_start = 0.0, max_step = f64::INFINITY))]
+    #[allow(clippy::too_many_arguments)]
+    fn simulate<'py>(
+        &self,
+        py: Python<'py>,
+        times: PyReadonlyArray1<'py, f64>,
+        controls: PyReadonlyArray2<'py, f64>,
+        t_end: f64,
+        accuracy: f64,
+        report_interval: f64,
+        t_start: f64,
+        max_step: f64,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+        let times = times.as_slice()?.to_vec();
+        let c = controls.as_array();
+        let nu = self.model.nu();
+        if c.ncols() != nu || c.nrows() != times.len() {
+            return Err(PyValueError::new_err(format!(
+                "controls must have shape ({}, {}) (times × actuators), got ({}, {})",
+                times.len(),
+                nu,
+                c.nrows(),
+                c.ncols()
+            )));
+        }
+        let values: Vec<f64> = c.iter().copied().collect();
+        let table = ControlTable::new(times, values, nu).map_err(PyValueError::new_err)?;
+        let opts = SimulateOptions {
+            t_start,
+            t_end,
+            report_interval,
+            integrator: RkMersonSettings { accuracy, max_step, ..Default::default() },
+        };
+        opts.integrator.validate().map_err(PyValueError::new_err)?;
+        let model = self.model.clone();
+        let r = py.detach(move || simulate(model, table, &opts));
+        let to_arrays = |traj: musco_dynamics::Trajectory| -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+            let n = traj.time.len();
+            let ns = traj.names.len();
+            let t = traj.time.into_pyarray(py);
+            let s = traj.states.into_pyarray(py).reshape([n, ns])?;
+            Ok((t, s))
+        };
+        match r {
+            Ok(traj) => to_arrays(traj),
+            Err(partial) => {
+                let msg = partial.error.to_string();
+                let kind = match &partial.error {
+                    SimulationError::Settings(_) => "settings",
+                    SimulationError::Equilibrium { .. } => "equilibrium",
+                    _ => "integration",
+                };
+                let (t, s) = to_arrays(partial.trajectory)?;
+                let err = MuscoSimulationError::new_err(msg);
+                let v = err.value(py);
+                v.setattr("time", t)?;
+                v.setattr("states", s)?;
+                v.setattr("kind", kind)?;
+                Err(err)
+            }
+        }
+    }
+
+    /// Path length [m] of `muscle` at coordinates `q` (model order).
+    fn muscle_length(&self, muscle: &str, q: PyReadonlyArray1<'_, f64>) -> PyResult<f64> {
+        let m = self.model.muscle_index(muscle).ok_or_else(|| PyValueError::new_err(format!("no muscle named '{muscle}' in model '{}'", self.model.name)))?;
+        let q = q.as_slice()?;
+        check_q(&self.model, q)?;
+        let mut data = new_data(&self.model);
+        Ok(analysis::muscle_length(&self.model, &mut data, m, q))
+    }
+
+    /// Moment arm of `muscle` about `coordinate` at `q`, as OpenSim's
+    /// `computeMomentArm` defines it (−∂L/∂q with coupled coordinates).
+    fn moment_arm(&self, muscle: &str, coordinate: &str, q: PyReadonlyArray1<'_, f64>) -> PyResult<f64> {
+        let m = self.model.muscle_index(muscle).ok_or_else(|| PyValueError::new_err(format!("no muscle named '{muscle}' in model '{}'", self.model.name)))?;
+        let c = self
+            .model
+            .coordinate_index(coordinate)
+            .ok_or_else(|| PyValueError::new_err(format!("no coordinate named '{coordinate}' in model '{}'", self.model.name)))?;
+        let q = q.as_slice()?;
+        check_q(&self.model, q)?;
+        let mut data = new_data(&self.model);
+        Ok(analysis::moment_arm(&self.model, &mut data, m, c, q))
+    }
+}
+
+fn new_data(model: &Model) -> Data {
+    let mut d = Data::new(model);
+    musco_dynamics::path::init_specs(model, &mut d);
+    d
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<NativeModel>()?;
+    m.add("ModelError", m.py().get_type::<MuscoModelError>())?;
+    m.add("SimulationError", m.py().get_type::<MuscoSimulationError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

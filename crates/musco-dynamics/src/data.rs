@@ -1,0 +1,182 @@
+//! `Data`: every mutable quantity of one simulation, allocated once from a
+//! `Model` and reused by every evaluation (nothing allocates in a step).
+#![allow(non_snake_case)]
+
+use crate::path::PathData;
+use crate::spatial::{Force, Inertia, Motion};
+use musco_model::{Mat33, Model, MuscleModel, Vec3};
+
+/// Per-run state and workspaces. Sizes: nb bodies (incl. ground), nj
+/// joints, nq coordinates (= speeds), na muscles, nc constraint rows.
+#[derive(Clone, Debug)]
+pub struct Data {
+    /// time [s]
+    pub t: f64,
+    /// coordinates [rad or m] (nq)
+    pub q: Vec<f64>,
+    /// speeds [rad/s or m/s] (nq)
+    pub u: Vec<f64>,
+    /// muscle excitations / actuator controls, in `model.actuators` order (nu)
+    pub controls: Vec<f64>,
+    /// muscle activations (na)
+    pub activation: Vec<f64>,
+    /// muscle fibre lengths [m] (na; NaN for rigid-tendon muscles)
+    pub fiber_length: Vec<f64>,
+
+    // filled by fwd_position
+    /// body orientation in ground (nb)
+    pub body_r: Vec<Mat33>,
+    /// body origin in ground [m] (nb)
+    pub body_p: Vec<Vec3>,
+    /// joint frame F orientation in ground (nj)
+    pub joint_rf: Vec<Mat33>,
+    /// joint frame M origin in ground [m] (nj)
+    pub joint_pm: Vec<Vec3>,
+    /// p_FM in F [m] (nj)
+    pub joint_pfm: Vec<Vec3>,
+    /// rotated rotation axes b₁..b₃ in F (nj)
+    pub joint_b: Vec<[Vec3; 3]>,
+    /// ∂ω_FM/∂u in F, per coordinate (nq)
+    pub hw: Vec<Vec3>,
+    /// ∂v_FM/∂u in F, per coordinate (nq)
+    pub hv: Vec<Vec3>,
+    /// motion subspace columns in ground Plücker coordinates (nq)
+    pub S: Vec<Motion>,
+    /// body spatial inertia about the ground origin (nb)
+    pub body_inertia: Vec<Inertia>,
+    /// composite inertia of each body's subtree (nb)
+    pub composite: Vec<Inertia>,
+    /// joint-space mass matrix, row-major [kg·m² ...] (nq×nq)
+    pub M: Vec<f64>,
+
+    // filled by fwd_velocity
+    /// body spatial velocity (nb)
+    pub body_v: Vec<Motion>,
+    /// joint velocity-product acceleration (nj)
+    pub joint_c: Vec<Motion>,
+
+    // filled by the force stage
+    /// external spatial force on each body, ground Plücker [N·m, N] (nb)
+    pub body_f: Vec<Force>,
+    /// applied generalised forces [N·m or N] (nq)
+    pub tau: Vec<f64>,
+    /// muscle path lengths [m] (na)
+    pub mtu_length: Vec<f64>,
+    /// muscle path lengthening speeds [m/s] (na)
+    pub mtu_speed: Vec<f64>,
+    /// tendon force [N] (na)
+    pub tendon_force: Vec<f64>,
+    /// fibre velocity [m/s] (na)
+    pub fiber_velocity: Vec<f64>,
+    /// activation derivative [1/s] (na)
+    pub activation_dot: Vec<f64>,
+    /// fibre length derivative [m/s] (na)
+    pub fiber_length_dot: Vec<f64>,
+    /// path workspaces, one per muscle
+    pub paths: Vec<PathData>,
+
+    // filled by the acceleration stage
+    /// generalised accelerations (nq)
+    pub qdd: Vec<f64>,
+    /// bias forces C(q,u)·u + g(q) − τ_ext, from RNEA at q̈ = 0 (nq)
+    pub bias: Vec<f64>,
+    /// body spatial accelerations, workspace (nb)
+    pub body_a: Vec<Motion>,
+    /// body net forces, workspace (nb)
+    pub body_fnet: Vec<Force>,
+    /// Cholesky factor of M (nq×nq)
+    pub L: Vec<f64>,
+    /// constraint Jacobian rows (nc×nq)
+    pub G: Vec<f64>,
+    /// constraint acceleration right-hand side (nc)
+    pub gb: Vec<f64>,
+    /// M⁻¹Gᵀ workspace (nq×nc)
+    pub Y: Vec<f64>,
+    /// G M⁻¹ Gᵀ workspace (nc×nc)
+    pub GYG: Vec<f64>,
+    /// Cholesky factor of the constraint system (nc×nc)
+    pub LG: Vec<f64>,
+    /// constraint multipliers (nc)
+    pub lambda: Vec<f64>,
+    /// value of each locked coordinate when it was locked (nq; NaN if free)
+    pub locked_value: Vec<f64>,
+    /// scratch (nq)
+    pub tmp: Vec<f64>,
+    /// number of evaluations of the state derivative
+    pub n_evaluations: u64,
+}
+
+impl Data {
+    /// Allocates data for `model` at its default state.
+    pub fn new(model: &Model) -> Data {
+        let nb = model.bodies.len();
+        let nj = model.joints.len();
+        let nq = model.nq();
+        let na = model.na();
+        let nc = crate::constraints::n_rows(model);
+        let q: Vec<f64> = model.coordinates.iter().map(|c| c.default_value).collect();
+        let u: Vec<f64> = model.coordinates.iter().map(|c| if c.locked { 0.0 } else { c.default_speed }).collect();
+        let locked_value = model.coordinates.iter().map(|c| if c.locked { c.default_value } else { f64::NAN }).collect();
+        let activation = model
+            .muscles
+            .iter()
+            .map(|m| match &m.model {
+                MuscleModel::Thelen2003(p) => p.default_activation,
+                MuscleModel::Millard2012 { .. } => 0.05,
+            })
+            .collect();
+        let fiber_length = model
+            .muscles
+            .iter()
+            .map(|m| match &m.model {
+                MuscleModel::Thelen2003(p) => p.default_fiber_length,
+                MuscleModel::Millard2012 { .. } => 0.1,
+            })
+            .collect();
+        Data {
+            t: 0.0,
+            q,
+            u,
+            controls: vec![0.0; model.nu()],
+            activation,
+            fiber_length,
+            body_r: vec![Mat33::IDENTITY; nb],
+            body_p: vec![Vec3::ZERO; nb],
+            joint_rf: vec![Mat33::IDENTITY; nj],
+            joint_pm: vec![Vec3::ZERO; nj],
+            joint_pfm: vec![Vec3::ZERO; nj],
+            joint_b: vec![[Vec3::ZERO; 3]; nj],
+            hw: vec![Vec3::ZERO; nq],
+            hv: vec![Vec3::ZERO; nq],
+            S: vec![Motion::ZERO; nq],
+            body_inertia: vec![Inertia::ZERO; nb],
+            composite: vec![Inertia::ZERO; nb],
+            M: vec![0.0; nq * nq],
+            body_v: vec![Motion::ZERO; nb],
+            joint_c: vec![Motion::ZERO; nj],
+            body_f: vec![Force::ZERO; nb],
+            tau: vec![0.0; nq],
+            mtu_length: vec![0.0; na],
+            mtu_speed: vec![0.0; na],
+            tendon_force: vec![0.0; na],
+            fiber_velocity: vec![0.0; na],
+            activation_dot: vec![0.0; na],
+            fiber_length_dot: vec![0.0; na],
+            paths: model.muscles.iter().map(|m| PathData::new(&m.path)).collect(),
+            qdd: vec![0.0; nq],
+            bias: vec![0.0; nq],
+            body_a: vec![Motion::ZERO; nb],
+            body_fnet: vec![Force::ZERO; nb],
+            L: vec![0.0; nq * nq],
+            G: vec![0.0; nc * nq],
+            gb: vec![0.0; nc],
+            Y: vec![0.0; nq * nc],
+            GYG: vec![0.0; nc * nc],
+            LG: vec![0.0; nc * nc],
+            lambda: vec![0.0; nc],
+            locked_value,
+            tmp: vec![0.0; nq],
+            n_evaluations: 0,
+        }
+    }
+}

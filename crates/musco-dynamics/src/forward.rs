@@ -1,0 +1,82 @@
+//! Forward dynamics: from (t, q, u, muscle states, controls) to q̈ and the
+//! muscle state derivatives.
+#![allow(non_snake_case)]
+
+use crate::constraints::solve_constrained;
+use crate::crba::{body_inertias, crba};
+use crate::data::Data;
+use crate::kinematics::{fwd_position, fwd_velocity};
+use crate::linalg::cholesky;
+use crate::muscle::muscle_dynamics;
+use crate::path::{apply_tension, eval_path};
+use crate::rnea::rnea;
+use crate::spatial::Force;
+use musco_model::{Actuator, Model};
+
+/// Numerical failure of a dynamics evaluation.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DynamicsError {
+    #[error("mass matrix is not positive definite at t = {t}")]
+    SingularMassMatrix { t: f64 },
+    #[error("constraints are singular at t = {t}")]
+    SingularConstraints { t: f64 },
+    #[error("non-finite {quantity} at t = {t}")]
+    NonFinite { t: f64, quantity: &'static str },
+}
+
+/// Positions, velocities and muscle paths (no accelerations).
+pub fn fwd_kinematics(model: &Model, data: &mut Data) {
+    fwd_position(model, data);
+    fwd_velocity(model, data);
+    for m in 0..model.na() {
+        eval_path(model, data, m);
+    }
+}
+
+/// Applied forces: actuators and muscles into `body_f` and `tau`.
+pub fn fwd_forces(model: &Model, data: &mut Data) {
+    data.body_f.iter_mut().for_each(|f| *f = Force::ZERO);
+    data.tau.iter_mut().for_each(|t| *t = 0.0);
+    for (ai, a) in model.actuators.iter().enumerate() {
+        let control = data.controls[ai];
+        match *a {
+            Actuator::Coordinate(i) => {
+                let ca = &model.coordinate_actuators[i];
+                if ca.applies_force {
+                    data.tau[ca.coord] += ca.optimal_force * control;
+                }
+            }
+            Actuator::Muscle(m) => {
+                muscle_dynamics(model, data, m, control);
+                if model.muscles[m].applies_force {
+                    let t = data.tendon_force[m];
+                    apply_tension(data, m, t);
+                }
+            }
+        }
+    }
+}
+
+/// Full forward dynamics: fills `qdd` and the muscle derivatives.
+pub fn forward_dynamics(model: &Model, data: &mut Data) -> Result<(), DynamicsError> {
+    data.n_evaluations += 1;
+    fwd_kinematics(model, data);
+    body_inertias(model, data);
+    crba(model, data);
+    fwd_forces(model, data);
+    rnea(model, data, None, true);
+    let nq = model.nq();
+    for k in 0..nq {
+        data.qdd[k] = data.tau[k] - data.bias[k];
+    }
+    if !cholesky(&data.M, &mut data.L, nq) {
+        return Err(DynamicsError::SingularMassMatrix { t: data.t });
+    }
+    if !solve_constrained(model, data) {
+        return Err(DynamicsError::SingularConstraints { t: data.t });
+    }
+    if data.qdd.iter().any(|v| !v.is_finite()) {
+        return Err(DynamicsError::NonFinite { t: data.t, quantity: "accelerations" });
+    }
+    Ok(())
+}

@@ -1,0 +1,194 @@
+//! Muscle-tendon paths: one evaluation per step gives the path's points,
+//! its length, lengthening speed and the forces a tension produces — the
+//! moment arms come from the same forces (OpenSim's MomentArmSolver
+//! principle: r = ∂L/∂q is the generalised force of a unit tension).
+//!
+//! Follows OpenSim's GeometryPath: conditional points are dropped outside
+//! their range, moving points follow functions of a coordinate (position
+//! at the clamped coordinate, derivative at the unclamped one), wrapping
+//! is `musco_wrap::compute_path`, the speed is Σ of relative point
+//! velocities projected on each segment, and forces act only between
+//! points on different bodies.
+#![allow(non_snake_case)]
+
+use crate::data::Data;
+use crate::spatial::Force;
+use musco_model::{GeometryPath, Model, PathPointKind, Vec3, WrapGeometry};
+use musco_wrap as mw;
+
+/// Per-muscle path workspace (allocated once).
+#[derive(Clone, Debug)]
+pub struct PathData {
+    /// active input points for the wrapper
+    pub input: Vec<mw::PathPointInput>,
+    /// per active input point: location in its body [m]
+    pub loc_b: Vec<Vec3>,
+    /// per active input point: velocity relative to its body, body axes [m/s]
+    pub vel_b: Vec<Vec3>,
+    /// per active input point: ∂location/∂q in body axes and its coordinate (moving points)
+    pub dpdq_b: Vec<Option<(usize, Vec3)>>,
+    pub specs: Vec<mw::PathWrapSpec>,
+    pub poses: Vec<mw::Pose>,
+    pub cache: mw::WrapCache,
+    pub out: mw::WrappedPath,
+    pub dirs: Vec<mw::SegmentDirection>,
+    pub vels: Vec<mw::Vec3>,
+    pub forces: Vec<mw::Vec3>,
+}
+
+fn v3(v: Vec3) -> mw::Vec3 {
+    v.0
+}
+fn from3(v: mw::Vec3) -> Vec3 {
+    Vec3(v)
+}
+
+impl PathData {
+    pub fn new(path: &GeometryPath) -> PathData {
+        let n = path.points.len() + 2 * path.wraps.len();
+        PathData {
+            input: Vec::with_capacity(path.points.len()),
+            loc_b: Vec::with_capacity(path.points.len()),
+            vel_b: Vec::with_capacity(path.points.len()),
+            dpdq_b: Vec::with_capacity(path.points.len()),
+            specs: Vec::with_capacity(path.wraps.len()),
+            poses: vec![mw::Pose::IDENTITY; path.wraps.len()],
+            cache: mw::WrapCache::new(path.wraps.len()),
+            out: mw::WrappedPath::with_capacity(path.points.len(), path.wraps.len()),
+            dirs: vec![mw::SegmentDirection { unit: [0.0; 3], length: 0.0, same_body: false }; n],
+            vels: vec![[0.0; 3]; n],
+            forces: vec![[0.0; 3]; n],
+        }
+    }
+}
+
+/// Static wrap specifications of a muscle path (built once per Data).
+pub fn init_specs(model: &Model, data: &mut Data) {
+    for (m, muscle) in model.muscles.iter().enumerate() {
+        let pd = &mut data.paths[m];
+        pd.specs.clear();
+        for w in &muscle.path.wraps {
+            let wo = &model.wrap_objects[w.wrap_object];
+            let geometry = match wo.geometry {
+                WrapGeometry::Cylinder { radius, length } => mw::WrapGeometry::Cylinder { radius, length },
+                WrapGeometry::Ellipsoid { dimensions } => mw::WrapGeometry::Ellipsoid { dimensions: dimensions.0 },
+                WrapGeometry::Sphere { radius } => mw::WrapGeometry::Sphere { radius },
+            };
+            pd.specs.push(mw::PathWrapSpec {
+                surface: mw::WrapSurface {
+                    geometry,
+                    quadrant: mw::Quadrant::parse(&wo.quadrant).unwrap_or(mw::Quadrant::All),
+                    active: wo.active,
+                },
+                object_id: w.wrap_object,
+                body: wo.body,
+                method: mw::WrapMethod::parse(&w.method).unwrap_or(mw::WrapMethod::Hybrid),
+                range: w.range,
+            });
+        }
+    }
+}
+
+/// Evaluates path `m` at the current positions and velocities: fills the
+/// wrapped point list, `mtu_length[m]` and `mtu_speed[m]`. Needs
+/// `fwd_position` and `fwd_velocity`.
+pub fn eval_path(model: &Model, data: &mut Data, m: usize) {
+    let path = &model.muscles[m].path;
+    let q = &data.q;
+    let u = &data.u;
+    let pd = &mut data.paths[m];
+    pd.input.clear();
+    pd.loc_b.clear();
+    pd.vel_b.clear();
+    pd.dpdq_b.clear();
+    for (i, pt) in path.points.iter().enumerate() {
+        let (loc_f, vel_f, dpdq_f) = match &pt.kind {
+            PathPointKind::Fixed => (pt.location, Vec3::ZERO, None),
+            PathPointKind::Conditional { coord, range } => {
+                let x = q[*coord];
+                if !(x >= range[0] - 1e-5 && x <= range[1] + 1e-5) {
+                    continue;
+                }
+                (pt.location, Vec3::ZERO, None)
+            }
+            PathPointKind::Moving { x, y, z } => {
+                let mut loc = Vec3::ZERO;
+                let mut vel = Vec3::ZERO;
+                let mut dp = Vec3::ZERO;
+                let mut coord = None;
+                for (k, comp) in [x, y, z].into_iter().enumerate() {
+                    match comp.coord {
+                        Some(c) => {
+                            let r = model.coordinates[c].range;
+                            let xc = q[c].clamp(r[0], r[1]);
+                            loc[k] = comp.function.value(xc);
+                            let d = comp.function.d1(q[c]);
+                            vel[k] = d * u[c];
+                            dp[k] = d;
+                            coord = Some(c);
+                        }
+                        None => loc[k] = comp.function.value(0.0),
+                    }
+                }
+                (loc, vel, coord.map(|c| (c, dp)))
+            }
+        };
+        let loc_b = pt.x_bf.apply(loc_f);
+        let R = data.body_r[pt.body];
+        pd.input.push(mw::PathPointInput { position: v3(data.body_p[pt.body] + R.mul_vec(loc_b)), body: pt.body, set_index: i });
+        pd.loc_b.push(loc_b);
+        pd.vel_b.push(pt.x_bf.r.mul_vec(vel_f));
+        pd.dpdq_b.push(dpdq_f.map(|(c, d)| (c, pt.x_bf.r.mul_vec(d))));
+    }
+    for (k, w) in path.wraps.iter().enumerate() {
+        let wo = &model.wrap_objects[w.wrap_object];
+        let R = data.body_r[wo.body].mul_mat(&wo.x_bw.r);
+        let p = data.body_p[wo.body] + data.body_r[wo.body].mul_vec(wo.x_bw.p);
+        pd.poses[k] = mw::Pose { rotation: R.0, origin: p.0 };
+    }
+    let length = mw::compute_path(&pd.input, path.points.len(), &pd.specs, &pd.poses, &mut pd.cache, &mut pd.out);
+    // Velocities of the wrapped path's points.
+    let npts = pd.out.points.len();
+    for i in 0..npts {
+        let pp = pd.out.points[i];
+        let v = data.body_v[pp.body].point_velocity(from3(pp.position));
+        let v = match pp.kind {
+            mw::PointKind::Path(j) => v + data.body_r[pp.body].mul_vec(pd.vel_b[j]),
+            mw::PointKind::Tangent { .. } => v,
+        };
+        pd.vels[i] = v.0;
+    }
+    data.mtu_length[m] = length;
+    data.mtu_speed[m] = mw::lengthening_speed(&pd.out.points[..npts], &pd.vels[..npts]);
+}
+
+/// Adds the forces of tension `tension` [N] along path `m` (as last
+/// evaluated) to `body_f`, and the moving-point work terms to `tau`.
+pub fn apply_tension(data: &mut Data, m: usize, tension: f64) {
+    let pd = &mut data.paths[m];
+    let n = pd.out.points.len();
+    let ns = mw::segment_directions(&pd.out.points[..n], &mut pd.dirs);
+    mw::point_forces(&pd.out.points[..n], tension, &pd.dirs[..ns], &mut pd.forces);
+    for i in 0..n {
+        let pp = pd.out.points[i];
+        let f = from3(pd.forces[i]);
+        if f != Vec3::ZERO {
+            data.body_f[pp.body] = data.body_f[pp.body].add(&Force::at_point(from3(pp.position), f));
+        }
+    }
+    // Work of MovingPathPoints sliding on their bodies, on segments between bodies.
+    for i in 0..ns {
+        if pd.dirs[i].same_body {
+            continue;
+        }
+        let ft = from3(pd.dirs[i].unit) * tension;
+        for (idx, sign) in [(i, 1.0), (i + 1, -1.0)] {
+            if let mw::PointKind::Path(j) = pd.out.points[idx].kind {
+                if let Some((c, d_b)) = pd.dpdq_b[j] {
+                    let d_g = data.body_r[pd.out.points[idx].body].mul_vec(d_b);
+                    data.tau[c] += sign * d_g.dot(ft);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,326 @@
+//! `Plant`: a model, its data and an integrator, advanced in time with
+//! controls from a table; `simulate` runs a whole forward simulation and
+//! reports the states at a fixed interval.
+
+use crate::constraints::{errors, project};
+use crate::data::Data;
+use crate::forward::{fwd_kinematics, DynamicsError};
+use crate::muscle::equilibrium;
+use crate::path::init_specs;
+use crate::rk_merson::{RkMerson, RkMersonSettings};
+use crate::state::StateLayout;
+use musco_model::Model;
+use std::sync::Arc;
+
+/// Controls as a table of rows (time, one value per actuator), linearly
+/// interpolated between rows and held at the first/last row outside.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControlTable {
+    times: Vec<f64>,
+    /// row-major, n_times × n_actuators
+    values: Vec<f64>,
+    n: usize,
+    hint: usize,
+}
+
+impl ControlTable {
+    /// A table; times must be finite and nondecreasing, values finite.
+    pub fn new(times: Vec<f64>, values: Vec<f64>, n_actuators: usize) -> Result<ControlTable, String> {
+        if times.is_empty() {
+            return Err("controls: the table has no rows".into());
+        }
+        if values.len() != times.len() * n_actuators {
+            return Err(format!("controls: expected {} values ({} rows × {} actuators), got {}", times.len() * n_actuators, times.len(), n_actuators, values.len()));
+        }
+        if let Some(i) = times.iter().position(|t| !t.is_finite()) {
+            return Err(format!("controls: time in row {} is not finite", i + 1));
+        }
+        if let Some(i) = times.windows(2).position(|w| w[1] < w[0]) {
+            return Err(format!("controls: time decreases at row {}", i + 2));
+        }
+        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+            return Err(format!("controls: value in row {}, column {} is not finite", i / n_actuators.max(1) + 1, i % n_actuators.max(1) + 1));
+        }
+        Ok(ControlTable { times, values, n: n_actuators, hint: 0 })
+    }
+
+    /// Constant controls.
+    pub fn constant(values: &[f64]) -> ControlTable {
+        ControlTable { times: vec![0.0], values: values.to_vec(), n: values.len(), hint: 0 }
+    }
+
+    pub fn n_actuators(&self) -> usize {
+        self.n
+    }
+
+    /// Writes the controls at time t into `out`.
+    pub fn eval(&mut self, t: f64, out: &mut [f64]) {
+        let nt = self.times.len();
+        let row = |k: usize| &self.values[k * self.n..(k + 1) * self.n];
+        if nt == 1 || t <= self.times[0] {
+            out.copy_from_slice(row(0));
+            return;
+        }
+        if t >= self.times[nt - 1] {
+            out.copy_from_slice(row(nt - 1));
+            return;
+        }
+        let mut k = self.hint.min(nt - 2);
+        while k > 0 && t < self.times[k] {
+            k -= 1;
+        }
+        while k + 2 < nt && t > self.times[k + 1] {
+            k += 1;
+        }
+        self.hint = k;
+        let (t0, t1) = (self.times[k], self.times[k + 1]);
+        let s = if t1 > t0 { (t - t0) / (t1 - t0) } else { 1.0 };
+        for (i, o) in out.iter_mut().enumerate() {
+            let a = self.values[k * self.n + i];
+            let b = self.values[(k + 1) * self.n + i];
+            *o = a + s * (b - a);
+        }
+    }
+}
+
+/// Why a simulation stopped early.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimulationError {
+    #[error(transparent)]
+    Dynamics(#[from] DynamicsError),
+    #[error("integrator step size fell below {min_step} s at t = {t}")]
+    StepTooSmall { t: f64, min_step: f64 },
+    #[error("muscle '{muscle}': cannot find its initial equilibrium: {message}")]
+    Equilibrium { muscle: String, message: String },
+    #[error("constraint projection failed at t = {t}")]
+    Projection { t: f64 },
+    #[error("{0}")]
+    Settings(String),
+}
+
+/// Model + data + integrator.
+#[derive(Clone, Debug)]
+pub struct Plant {
+    pub model: Arc<Model>,
+    pub data: Data,
+    pub layout: StateLayout,
+    pub integrator: RkMerson,
+    pub controls: ControlTable,
+    y: Vec<f64>,
+}
+
+impl Plant {
+    /// A plant at the model's default state (call `equilibrate` next).
+    pub fn new(model: Arc<Model>, settings: RkMersonSettings, controls: ControlTable) -> Result<Plant, SimulationError> {
+        if controls.n_actuators() != model.nu() {
+            return Err(SimulationError::Settings(format!("controls: table has {} columns but the model has {} actuators", controls.n_actuators(), model.nu())));
+        }
+        let mut data = Data::new(&model);
+        init_specs(&model, &mut data);
+        let layout = StateLayout::new(&model);
+        let integrator = RkMerson::new(settings, layout.ny).map_err(SimulationError::Settings)?;
+        let y = vec![0.0; layout.ny];
+        Ok(Plant { model, data, layout, integrator, controls, y })
+    }
+
+    /// Satisfies the constraints, then puts every muscle in equilibrium
+    /// (OpenSim's `initSystem` assembly followed by `equilibrateMuscles`).
+    pub fn equilibrate(&mut self) -> Result<(), SimulationError> {
+        let (model, data) = (&*self.model, &mut self.data);
+        if !project(model, data, 1e-12) {
+            return Err(SimulationError::Projection { t: data.t });
+        }
+        fwd_kinematics(model, data);
+        for m in 0..model.na() {
+            let l = equilibrium(model, data, m).map_err(|message| SimulationError::Equilibrium { muscle: model.muscles[m].name.clone(), message })?;
+            data.fiber_length[m] = l;
+        }
+        Ok(())
+    }
+
+    /// State vector y in `layout` order.
+    pub fn state(&mut self) -> &[f64] {
+        self.layout.pack(&self.data, &mut self.y);
+        &self.y
+    }
+
+    fn eval(&mut self, t: f64, which: Which) -> Result<(), DynamicsError> {
+        let integ = &mut self.integrator;
+        let y: &[f64] = match which {
+            Which::Y0 => &integ.y0,
+            Which::Yt => &integ.yt,
+        };
+        self.layout.unpack(y, &mut self.data);
+        self.data.t = t;
+        self.controls.eval(t, &mut self.data.controls);
+        let out: &mut Vec<f64> = match which {
+            Which::Y0 => &mut integ.f0,
+            Which::Yt => &mut integ.fa,
+        };
+        self.layout.derivative(&self.model, &mut self.data, out)
+    }
+
+    /// Integrates from the current time to `t_end` (error-controlled steps,
+    /// the last one cut to end exactly at `t_end`).
+    pub fn advance_to(&mut self, t_end: f64) -> Result<(), SimulationError> {
+        let nq = self.layout.nq;
+        let ny = self.layout.ny;
+        let mut t0 = self.data.t;
+        self.layout.pack(&self.data, &mut self.integrator.y0);
+        self.eval(t0, Which::Y0)?;
+        while t0 < t_end {
+            self.integrator.set_scale(nq);
+            loop {
+                let h = self.integrator.h;
+                let (t1, limited) = if t_end < t0 + 0.95 * h {
+                    (t_end, true)
+                } else if t_end > t0 + 1.001 * h {
+                    (t0 + h, false)
+                } else {
+                    (t_end, false)
+                };
+                let hh = t1 - t0;
+                if !(hh > 0.0) || h < self.integrator.settings.min_step {
+                    return Err(SimulationError::StepTooSmall { t: t0, min_step: self.integrator.settings.min_step });
+                }
+                self.integrator.stats.steps_attempted += 1;
+                let ok = self.attempt(t0, hh);
+                let err = match ok {
+                    Ok(()) => self.integrator.error_norm(nq),
+                    Err(_) => f64::INFINITY,
+                };
+                if self.integrator.adjust_step(err, 4, limited) {
+                    // Accept: y1 is in yt.
+                    self.layout.unpack(&self.integrator.yt, &mut self.data);
+                    self.data.t = t1;
+                    if !project(&self.model, &mut self.data, self.integrator.settings.accuracy * 1e-3) {
+                        return Err(SimulationError::Projection { t: t1 });
+                    }
+                    self.layout.pack(&self.data, &mut self.integrator.y0);
+                    t0 = t1;
+                    self.integrator.stats.steps_taken += 1;
+                    self.eval(t0, Which::Y0)?;
+                    break;
+                }
+                self.integrator.stats.error_test_failures += 1;
+            }
+        }
+        let _ = ny;
+        // Leave data at the accepted state (eval at Y0 did that).
+        let _ = errors;
+        Ok(())
+    }
+
+    /// One Kutta–Merson trial step of size h from (t0, y0, f0); leaves y1
+    /// in `yt` and the error estimate in `yerr`.
+    fn attempt(&mut self, t0: f64, h: f64) -> Result<(), DynamicsError> {
+        let ny = self.layout.ny;
+        {
+            let i = &mut self.integrator;
+            for k in 0..ny {
+                i.yt[k] = i.y0[k] + (h / 3.0) * i.f0[k];
+            }
+        }
+        self.eval(t0 + h / 3.0, Which::Yt)?; // fa = f1
+        {
+            let i = &mut self.integrator;
+            for k in 0..ny {
+                i.yt[k] = i.y0[k] + (h / 6.0) * (i.f0[k] + i.fa[k]);
+            }
+        }
+        self.eval(t0 + h / 3.0, Which::Yt)?; // fa = f2
+        {
+            let i = &mut self.integrator;
+            for k in 0..ny {
+                i.yt[k] = i.y0[k] + (h / 8.0) * (i.f0[k] + 3.0 * i.fa[k]);
+            }
+        }
+        self.eval(t0 + h / 2.0, Which::Yt)?; // fa = f3
+        {
+            let i = &mut self.integrator;
+            std::mem::swap(&mut i.fa, &mut i.fb); // fb = f3, fa = f2
+            for k in 0..ny {
+                i.ysave[k] = i.y0[k] + (h / 2.0) * (i.f0[k] - 3.0 * i.fa[k] + 4.0 * i.fb[k]);
+            }
+            i.yt.copy_from_slice(&i.ysave);
+        }
+        self.eval(t0 + h, Which::Yt)?; // fa = f4
+        let i = &mut self.integrator;
+        for k in 0..ny {
+            i.yt[k] = i.y0[k] + (h / 6.0) * (i.f0[k] + 4.0 * i.fb[k] + i.fa[k]);
+            i.yerr[k] = 0.2 * (i.yt[k] - i.ysave[k]).abs();
+        }
+        Ok(())
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Which {
+    Y0,
+    Yt,
+}
+
+/// A simulated trajectory: report times and state rows (layout order).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Trajectory {
+    pub names: Vec<String>,
+    pub time: Vec<f64>,
+    /// row-major, time.len() × names.len()
+    pub states: Vec<f64>,
+}
+
+/// A failed simulation with everything computed up to the failure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PartialSimulation {
+    pub error: SimulationError,
+    pub trajectory: Trajectory,
+}
+
+/// Options of a forward simulation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimulateOptions {
+    pub t_start: f64,
+    pub t_end: f64,
+    pub report_interval: f64,
+    pub integrator: RkMersonSettings,
+}
+
+/// Forward simulation from the default pose with equilibrated muscles,
+/// reporting every `report_interval` (and at `t_end`).
+pub fn simulate(model: Arc<Model>, controls: ControlTable, opts: &SimulateOptions) -> Result<Trajectory, Box<PartialSimulation>> {
+    let fail = |error: SimulationError, trajectory: Trajectory| Box::new(PartialSimulation { error, trajectory });
+    if !(opts.t_end > opts.t_start) || !opts.t_end.is_finite() || !opts.t_start.is_finite() {
+        return Err(fail(SimulationError::Settings(format!("t_end ({}) must be finite and after t_start ({})", opts.t_end, opts.t_start)), Trajectory::default()));
+    }
+    if !(opts.report_interval > 0.0) {
+        return Err(fail(SimulationError::Settings(format!("report_interval must be positive, got {}", opts.report_interval)), Trajectory::default()));
+    }
+    let mut plant = match Plant::new(model.clone(), opts.integrator.clone(), controls) {
+        Ok(p) => p,
+        Err(e) => return Err(fail(e, Trajectory::default())),
+    };
+    plant.data.t = opts.t_start;
+    let mut traj = Trajectory { names: plant.layout.names(&model), ..Default::default() };
+    if let Err(e) = plant.equilibrate() {
+        return Err(fail(e, traj));
+    }
+    let n_reports = ((opts.t_end - opts.t_start) / opts.report_interval + 1e-9).floor() as usize;
+    let record = |plant: &mut Plant, traj: &mut Trajectory| {
+        traj.time.push(plant.data.t);
+        let y = plant.state().to_vec();
+        traj.states.extend_from_slice(&y);
+    };
+    record(&mut plant, &mut traj);
+    for k in 1..=n_reports + 1 {
+        let t = if k <= n_reports { opts.t_start + k as f64 * opts.report_interval } else { opts.t_end };
+        if k > n_reports && (opts.t_end - traj.time.last().copied().unwrap_or(opts.t_start)).abs() < 1e-12 {
+            break;
+        }
+        let t = t.min(opts.t_end);
+        if let Err(e) = plant.advance_to(t) {
+            return Err(fail(e, traj));
+        }
+        record(&mut plant, &mut traj);
+    }
+    Ok(traj)
+}

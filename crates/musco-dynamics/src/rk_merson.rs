@@ -1,0 +1,165 @@
+//! Kutta–Merson 4(3) integrator with error control, as Simbody's
+//! RungeKuttaMersonIntegrator (the integrator OpenSim's Manager uses by
+//! default), so that `accuracy` means what it means in OpenSim:
+//!
+//! - stages f₀…f₄ at t₀, t₀+h/3, t₀+h/3, t₀+h/2, t₀+h; the 4th-order result
+//!   y₁ = y₀ + h/6·(f₀ + 4f₃ + f₄) and the error estimate
+//!   |y₁ − ŷ|/5 with ŷ = y₀ + h/2·(f₀ − 3f₂ + 4f₃);
+//! - error norm = max over q, u, z of the RMS of the weighted errors, with
+//!   unit weights for q, and for u and z the relative scaling
+//!   wᵢ = 1/|yᵢ| if |yᵢ| > 1 else 1 (Simbody's `calcErrorNorm`);
+//! - step-size control of Simbody's `adjustStepSize` (safety 0.9, growth
+//!   ≤ 5, shrink ≥ 0.1, hysteresis 0.9/1.2), initial step = timescale/10
+//!   with Simbody's default timescale 0.1 s;
+//! - after each accepted step q and u are projected onto the constraints.
+
+/// Integrator settings (validated at construction).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RkMersonSettings {
+    /// relative accuracy (OpenSim's `accuracy`), default 1e-5; in (0, 1)
+    pub accuracy: f64,
+    /// largest step [s], default ∞
+    pub max_step: f64,
+    /// smallest step before giving up [s], default 1e-12
+    pub min_step: f64,
+    /// first step [s], default 0.01 (Simbody: timescale/10)
+    pub initial_step: f64,
+}
+
+impl Default for RkMersonSettings {
+    fn default() -> Self {
+        RkMersonSettings { accuracy: 1e-5, max_step: f64::INFINITY, min_step: 1e-12, initial_step: 0.01 }
+    }
+}
+
+impl RkMersonSettings {
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.accuracy > 0.0 && self.accuracy < 1.0) {
+            return Err(format!("accuracy: must be in (0, 1), got {}", self.accuracy));
+        }
+        if !(self.max_step > 0.0) {
+            return Err(format!("max_step: must be positive, got {}", self.max_step));
+        }
+        if !(self.min_step > 0.0 && self.min_step.is_finite()) {
+            return Err(format!("min_step: must be positive and finite, got {}", self.min_step));
+        }
+        if !(self.initial_step > 0.0 && self.initial_step.is_finite()) {
+            return Err(format!("initial_step: must be positive and finite, got {}", self.initial_step));
+        }
+        Ok(())
+    }
+}
+
+/// Counters of an integration.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RkMersonStats {
+    pub steps_taken: u64,
+    pub steps_attempted: u64,
+    pub error_test_failures: u64,
+}
+
+/// Step-size controller and workspaces (no allocation per step).
+#[derive(Clone, Debug)]
+pub struct RkMerson {
+    pub settings: RkMersonSettings,
+    /// step size to try next [s]
+    pub h: f64,
+    pub stats: RkMersonStats,
+    pub(crate) y0: Vec<f64>,
+    pub(crate) f0: Vec<f64>,
+    pub(crate) fa: Vec<f64>,
+    pub(crate) fb: Vec<f64>,
+    pub(crate) ysave: Vec<f64>,
+    pub(crate) yt: Vec<f64>,
+    pub(crate) yerr: Vec<f64>,
+    pub(crate) scale: Vec<f64>,
+}
+
+impl RkMerson {
+    pub fn new(settings: RkMersonSettings, ny: usize) -> Result<RkMerson, String> {
+        settings.validate()?;
+        let h = settings.initial_step.min(settings.max_step);
+        Ok(RkMerson {
+            settings,
+            h,
+            stats: RkMersonStats::default(),
+            y0: vec![0.0; ny],
+            f0: vec![0.0; ny],
+            fa: vec![0.0; ny],
+            fb: vec![0.0; ny],
+            ysave: vec![0.0; ny],
+            yt: vec![0.0; ny],
+            yerr: vec![0.0; ny],
+            scale: vec![0.0; ny],
+        })
+    }
+
+    /// Simbody's relative scaling of u and z from the state at the step start.
+    pub(crate) fn set_scale(&mut self, nq: usize) {
+        for (i, (s, y)) in self.scale.iter_mut().zip(self.y0.iter()).enumerate() {
+            *s = if i < nq {
+                1.0
+            } else {
+                let a = y.abs();
+                if a > 1.0 {
+                    1.0 / a
+                } else {
+                    1.0
+                }
+            };
+        }
+    }
+
+    /// Weighted error norm of `yerr`: max of the RMS norms of q, u and z.
+    pub(crate) fn error_norm(&self, nq: usize) -> f64 {
+        let ny = self.yerr.len();
+        let rms = |r: std::ops::Range<usize>| -> f64 {
+            let n = r.len();
+            if n == 0 {
+                return 0.0;
+            }
+            let s: f64 = r.map(|i| (self.yerr[i] * self.scale[i]).powi(2)).sum();
+            (s / n as f64).sqrt()
+        };
+        let qn = rms(0..nq);
+        let un = rms(nq..2 * nq);
+        let zn = rms(2 * nq..ny);
+        if qn.is_nan() || un.is_nan() || zn.is_nan() {
+            return f64::NAN;
+        }
+        qn.max(un).max(zn)
+    }
+
+    /// Simbody's `adjustStepSize`; returns whether the step is accepted.
+    pub(crate) fn adjust_step(&mut self, err: f64, order: i32, limited: bool) -> bool {
+        const SAFETY: f64 = 0.9;
+        const MIN_SHRINK: f64 = 0.1;
+        const MAX_GROW: f64 = 5.0;
+        const HYST_LOW: f64 = 0.9;
+        const HYST_HIGH: f64 = 1.2;
+        let acc = self.settings.accuracy;
+        let h = self.h;
+        let mut hnew = if !err.is_finite() {
+            MIN_SHRINK * h
+        } else if err == 0.0 {
+            MAX_GROW * h
+        } else {
+            SAFETY * h * (acc / err).powf(1.0 / order as f64)
+        };
+        if hnew > h && (limited || hnew < HYST_HIGH * h) {
+            hnew = h;
+        }
+        if hnew < h {
+            if err <= acc {
+                hnew = h;
+            } else {
+                hnew = hnew.min(HYST_LOW * h);
+            }
+        }
+        hnew = hnew.min(MAX_GROW * h).max(MIN_SHRINK * h);
+        hnew = hnew.min(self.settings.max_step);
+        let ok = hnew >= h;
+        self.h = hnew;
+        ok
+    }
+}
