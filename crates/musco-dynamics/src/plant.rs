@@ -148,7 +148,7 @@ impl Plant {
         let integ = &mut self.integrator;
         let y: &[f64] = match which {
             Which::Y0 => &integ.y0,
-            Which::Yt => &integ.yt,
+            Which::Yt | Which::YtB => &integ.yt,
         };
         self.layout.unpack(y, &mut self.data);
         self.data.t = t;
@@ -156,6 +156,7 @@ impl Plant {
         let out: &mut Vec<f64> = match which {
             Which::Y0 => &mut integ.f0,
             Which::Yt => &mut integ.fa,
+            Which::YtB => &mut integ.fb,
         };
         self.layout.derivative(&self.model, &mut self.data, out)
     }
@@ -203,6 +204,11 @@ impl Plant {
                     break;
                 }
                 self.integrator.stats.error_test_failures += 1;
+                if std::env::var_os("MUSCO_DEBUG_STEPS").is_some() {
+                    let i = &self.integrator;
+                    let worst = (0..i.yerr.len()).max_by(|&a, &b| (i.yerr[a] * i.scale[a]).partial_cmp(&(i.yerr[b] * i.scale[b])).unwrap()).unwrap_or(0);
+                    eprintln!("t={t0:.6} h={hh:.3e} err={err:.3e} worst y[{worst}] = {:.3e}", i.yerr[worst]);
+                }
             }
         }
         let _ = ny;
@@ -235,10 +241,9 @@ impl Plant {
                 i.yt[k] = i.y0[k] + (h / 8.0) * (i.f0[k] + 3.0 * i.fa[k]);
             }
         }
-        self.eval(t0 + h / 2.0, Which::Yt)?; // fa = f3
+        self.eval(t0 + h / 2.0, Which::YtB)?; // fb = f3 (fa keeps f2)
         {
             let i = &mut self.integrator;
-            std::mem::swap(&mut i.fa, &mut i.fb); // fb = f3, fa = f2
             for k in 0..ny {
                 i.ysave[k] = i.y0[k] + (h / 2.0) * (i.f0[k] - 3.0 * i.fa[k] + 4.0 * i.fb[k]);
             }
@@ -256,11 +261,16 @@ impl Plant {
 
 #[derive(Clone, Copy)]
 enum Which {
+    /// state y0, derivative into f0
     Y0,
+    /// trial state yt, derivative into fa
     Yt,
+    /// trial state yt, derivative into fb
+    YtB,
 }
 
-/// A simulated trajectory: report times and state rows (layout order).
+/// A simulated trajectory: report times and state rows, columns in
+/// OpenSim's state-variable order.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Trajectory {
     pub names: Vec<String>,
@@ -300,15 +310,17 @@ pub fn simulate(model: Arc<Model>, controls: ControlTable, opts: &SimulateOption
         Err(e) => return Err(fail(e, Trajectory::default())),
     };
     plant.data.t = opts.t_start;
-    let mut traj = Trajectory { names: plant.layout.names(&model), ..Default::default() };
+    let order = plant.layout.opensim_order();
+    let all_names = plant.layout.names(&model);
+    let mut traj = Trajectory { names: order.iter().map(|&i| all_names[i].clone()).collect(), ..Default::default() };
     if let Err(e) = plant.equilibrate() {
         return Err(fail(e, traj));
     }
     let n_reports = ((opts.t_end - opts.t_start) / opts.report_interval + 1e-9).floor() as usize;
     let record = |plant: &mut Plant, traj: &mut Trajectory| {
         traj.time.push(plant.data.t);
-        let y = plant.state().to_vec();
-        traj.states.extend_from_slice(&y);
+        let y = plant.state();
+        traj.states.extend(order.iter().map(|&i| y[i]));
     };
     record(&mut plant, &mut traj);
     for k in 1..=n_reports + 1 {

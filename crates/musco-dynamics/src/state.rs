@@ -40,6 +40,23 @@ impl StateLayout {
         StateLayout { nq, activation, fiber_length, ny: k }
     }
 
+    /// Order in which OpenSim lists the state variables (each coordinate's
+    /// value then speed, then each muscle's states): indices into y.
+    pub fn opensim_order(&self) -> Vec<usize> {
+        let mut order = Vec::with_capacity(self.ny);
+        for i in 0..self.nq {
+            order.push(i);
+            order.push(self.nq + i);
+        }
+        for (m, &a) in self.activation.iter().enumerate() {
+            order.push(a);
+            if let Some(f) = self.fiber_length[m] {
+                order.push(f);
+            }
+        }
+        order
+    }
+
     /// OpenSim state-variable names of y, in y's order.
     pub fn names(&self, model: &Model) -> Vec<String> {
         let mut names = vec![String::new(); self.ny];

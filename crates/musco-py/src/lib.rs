@@ -67,7 +67,9 @@ impl NativeModel {
     }
     #[getter]
     fn state_names(&self) -> Vec<String> {
-        musco_dynamics::StateLayout::new(&self.model).names(&self.model)
+        let layout = musco_dynamics::StateLayout::new(&self.model);
+        let names = layout.names(&self.model);
+        layout.opensim_order().into_iter().map(|i| names[i].clone()).collect()
     }
     #[getter]
     fn actuator_names(&self) -> Vec<String> {
