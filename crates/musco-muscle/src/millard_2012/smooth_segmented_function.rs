@@ -15,10 +15,15 @@
 //! slope; there the second derivative is exactly 0 (as in OpenSim). A NaN
 //! argument yields NaN.
 //!
-//! OpenSim seeds its Newton solve for `u` with a cubic spline fitted to 100
-//! samples of `u(x)`; this implementation seeds it from a small sample table
-//! and keeps the iterate inside a bracket. Both stop once `|x(u) − x| <= 100·ε`,
-//! so the two agree to round-off. Evaluation never allocates.
+//! As in OpenSim, the Newton solve for `u` is seeded by an interpolating
+//! natural cubic spline of `u(x)` through 100 samples per segment (OpenSim
+//! fits it with `SimTK::SplineFitter`, smoothing 0) and runs at most 20
+//! clamped steps; if that fails (OpenSim throws) a bracketed
+//! Newton/bisection takes over. The Bézier polynomials are evaluated in
+//! Bernstein form (differences of control points for the derivatives), which
+//! is slightly more accurate than OpenSim's expanded power form: second
+//! derivatives close to a segment end can differ from OpenSim's by ~1e-9
+//! there (OpenSim's rounding). Evaluation never allocates.
 
 /// `SimTK::Eps`.
 pub(crate) const EPS: f64 = f64::EPSILON;
