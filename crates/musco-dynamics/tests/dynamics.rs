@@ -184,10 +184,13 @@ fn double_pendulum_conserves_energy() {
     let traj = simulate(m.clone(), ControlTable::constant(&vec![0.0; m.nu()]), &opts).unwrap();
     let ny = traj.names.len();
     let last = &traj.states[(traj.time.len() - 1) * ny..];
-    d.q.copy_from_slice(&last[..m.nq()]);
-    d.u.copy_from_slice(&last[m.nq()..2 * m.nq()]);
+    // Columns are in OpenSim's order: value, speed for each coordinate.
+    for i in 0..m.nq() {
+        d.q[i] = last[2 * i];
+        d.u[i] = last[2 * i + 1];
+    }
     let e1 = energy(&m, &mut d);
     assert!((e1 - e0).abs() < 1e-6 * e0.abs().max(1.0), "energy drifted from {e0} to {e1}");
     // The motion is not trivial.
-    assert!(last[..m.nq()].iter().zip(&traj.states[..m.nq()]).any(|(a, b)| (a - b).abs() > 0.1));
+    assert!((0..m.nq()).any(|i| (last[2 * i] - traj.states[2 * i]).abs() > 0.1));
 }
