@@ -122,7 +122,7 @@ impl Data {
             .iter()
             .map(|m| match &m.model {
                 MuscleModel::Thelen2003(p) => p.default_activation,
-                MuscleModel::Millard2012 { .. } => 0.05,
+                MuscleModel::Millard2012(mm) => mm.params().default_activation,
             })
             .collect();
         let fiber_length = model
@@ -130,7 +130,7 @@ impl Data {
             .iter()
             .map(|m| match &m.model {
                 MuscleModel::Thelen2003(p) => p.default_fiber_length,
-                MuscleModel::Millard2012 { .. } => 0.1,
+                MuscleModel::Millard2012(mm) => mm.params().default_fiber_length,
             })
             .collect();
         Data {

@@ -5,11 +5,19 @@ use crate::data::Data;
 use musco_model::{Model, MuscleModel};
 use musco_muscle::thelen_2003;
 
+/// Whether muscle `m` has an activation state.
+pub fn has_activation_state(model: &Model, m: usize) -> bool {
+    match &model.muscles[m].model {
+        MuscleModel::Thelen2003(_) => true,
+        MuscleModel::Millard2012(mm) => mm.has_activation_state(),
+    }
+}
+
 /// Whether muscle `m` has a fibre-length state.
 pub fn has_fiber_state(model: &Model, m: usize) -> bool {
     match &model.muscles[m].model {
         MuscleModel::Thelen2003(_) => true,
-        MuscleModel::Millard2012 { .. } => true,
+        MuscleModel::Millard2012(mm) => mm.has_fiber_length_state(),
     }
 }
 
@@ -25,10 +33,15 @@ pub fn muscle_dynamics(model: &Model, data: &mut Data, m: usize, excitation: f64
             data.activation_dot[m] = o.activation_dot;
             data.fiber_length_dot[m] = o.fiber_length_dot;
         }
-        MuscleModel::Millard2012 { .. } => {
-            data.tendon_force[m] = f64::NAN;
-            data.activation_dot[m] = f64::NAN;
-            data.fiber_length_dot[m] = f64::NAN;
+        MuscleModel::Millard2012(mm) => {
+            let o = mm.calc_dynamics(excitation, data.activation[m], data.fiber_length[m], data.mtu_length[m], data.mtu_speed[m]);
+            data.tendon_force[m] = o.tendon_force;
+            data.fiber_velocity[m] = o.fiber_velocity;
+            data.activation_dot[m] = o.activation_dot;
+            data.fiber_length_dot[m] = o.fiber_length_dot;
+            if !matches!(o.status, musco_muscle::millard_2012::DynamicsStatus::Ok) {
+                data.tendon_force[m] = f64::NAN;
+            }
         }
     }
 }
@@ -39,6 +52,8 @@ pub fn equilibrium(model: &Model, data: &Data, m: usize) -> Result<f64, String> 
     match &model.muscles[m].model {
         MuscleModel::Thelen2003(p) => thelen_2003::equilibrium_fiber_length(p, data.activation[m], data.mtu_length[m], data.mtu_speed[m])
             .map_err(|e| format!("{e:?}")),
-        MuscleModel::Millard2012 { .. } => Err("Millard2012EquilibriumMuscle is not available yet".into()),
+        MuscleModel::Millard2012(mm) => {
+            mm.equilibrium_fiber_length(data.activation[m], data.mtu_length[m], data.mtu_speed[m]).map_err(|e| format!("{e:?}"))
+        }
     }
 }

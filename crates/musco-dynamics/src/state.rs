@@ -7,15 +7,15 @@
 
 use crate::data::Data;
 use crate::forward::{forward_dynamics, DynamicsError};
-use crate::muscle::has_fiber_state;
+use crate::muscle::{has_activation_state, has_fiber_state};
 use musco_model::Model;
 
 /// Layout of the state vector of a model.
 #[derive(Clone, Debug)]
 pub struct StateLayout {
     pub nq: usize,
-    /// per muscle: index of its activation in y
-    pub activation: Vec<usize>,
+    /// per muscle: index of its activation in y (None if activation dynamics are ignored)
+    pub activation: Vec<Option<usize>>,
     /// per muscle: index of its fibre length in y (None if it has no fibre state)
     pub fiber_length: Vec<Option<usize>>,
     pub ny: usize,
@@ -28,8 +28,12 @@ impl StateLayout {
         let mut activation = Vec::new();
         let mut fiber_length = Vec::new();
         for m in 0..model.na() {
-            activation.push(k);
-            k += 1;
+            if has_activation_state(model, m) {
+                activation.push(Some(k));
+                k += 1;
+            } else {
+                activation.push(None);
+            }
             if has_fiber_state(model, m) {
                 fiber_length.push(Some(k));
                 k += 1;
@@ -49,7 +53,9 @@ impl StateLayout {
             order.push(self.nq + i);
         }
         for (m, &a) in self.activation.iter().enumerate() {
-            order.push(a);
+            if let Some(a) = a {
+                order.push(a);
+            }
             if let Some(f) = self.fiber_length[m] {
                 order.push(f);
             }
@@ -66,7 +72,9 @@ impl StateLayout {
             names[self.nq + i] = format!("/jointset/{jp}/{}/speed", c.name);
         }
         for (m, mu) in model.muscles.iter().enumerate() {
-            names[self.activation[m]] = format!("/forceset/{}/activation", mu.name);
+            if let Some(a) = self.activation[m] {
+                names[a] = format!("/forceset/{}/activation", mu.name);
+            }
             if let Some(k) = self.fiber_length[m] {
                 names[k] = format!("/forceset/{}/fiber_length", mu.name);
             }
@@ -79,7 +87,9 @@ impl StateLayout {
         y[..self.nq].copy_from_slice(&data.q);
         y[self.nq..2 * self.nq].copy_from_slice(&data.u);
         for (m, &k) in self.activation.iter().enumerate() {
-            y[k] = data.activation[m];
+            if let Some(k) = k {
+                y[k] = data.activation[m];
+            }
             if let Some(f) = self.fiber_length[m] {
                 y[f] = data.fiber_length[m];
             }
@@ -91,7 +101,9 @@ impl StateLayout {
         data.q.copy_from_slice(&y[..self.nq]);
         data.u.copy_from_slice(&y[self.nq..2 * self.nq]);
         for (m, &k) in self.activation.iter().enumerate() {
-            data.activation[m] = y[k];
+            if let Some(k) = k {
+                data.activation[m] = y[k];
+            }
             if let Some(f) = self.fiber_length[m] {
                 data.fiber_length[m] = y[f];
             }
@@ -104,7 +116,9 @@ impl StateLayout {
         ydot[..self.nq].copy_from_slice(&data.u);
         ydot[self.nq..2 * self.nq].copy_from_slice(&data.qdd);
         for (m, &k) in self.activation.iter().enumerate() {
-            ydot[k] = data.activation_dot[m];
+            if let Some(k) = k {
+                ydot[k] = data.activation_dot[m];
+            }
             if let Some(f) = self.fiber_length[m] {
                 ydot[f] = data.fiber_length_dot[m];
             }

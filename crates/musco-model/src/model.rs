@@ -191,8 +191,8 @@ pub struct RawObject {
 #[derive(Clone, Debug)]
 pub enum MuscleModel {
     Thelen2003(musco_muscle::thelen_2003::Thelen2003Params),
-    /// Millard2012EquilibriumMuscle properties, validated when the model is built
-    Millard2012 { properties: Vec<RawProperty>, curves: Vec<RawObject> },
+    /// Millard2012EquilibriumMuscle with its curves built once
+    Millard2012(Box<musco_muscle::millard_2012::Millard2012>),
 }
 
 /// A path actuator with a Hill-type muscle model.
