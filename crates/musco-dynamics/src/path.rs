@@ -151,7 +151,9 @@ pub fn eval_path(model: &Model, data: &mut Data, m: usize) {
     let npts = pd.out.points.len();
     for i in 0..npts {
         let pp = pd.out.points[i];
-        let v = data.body_v[pp.body].point_velocity(from3(pp.position));
+        // OpenSim evaluates velocities where the point is attached now; the
+        // length and directions use its (possibly frozen) `position`.
+        let v = data.body_v[pp.body].point_velocity(from3(pp.attachment));
         let v = match pp.kind {
             mw::PointKind::Path(j) => v + data.body_r[pp.body].mul_vec(pd.vel_b[j]),
             mw::PointKind::Tangent { .. } => v,
@@ -173,7 +175,7 @@ pub fn apply_tension(data: &mut Data, m: usize, tension: f64) {
         let pp = pd.out.points[i];
         let f = from3(pd.forces[i]);
         if f != Vec3::ZERO {
-            data.body_f[pp.body] = data.body_f[pp.body].add(&Force::at_point(from3(pp.position), f));
+            data.body_f[pp.body] = data.body_f[pp.body].add(&Force::at_point(from3(pp.attachment), f));
         }
     }
     // Work of MovingPathPoints sliding on their bodies, on segments between bodies.
