@@ -1,0 +1,34 @@
+"""musco: musculoskeletal forward dynamics that match OpenSim 4.6.
+
+The engine is written in Rust (``musco._native``); this package wraps it:
+
+* :class:`Model` / :class:`Result` — load an ``.osim`` model, simulate, read states;
+* :mod:`musco.controls` — controls tables (``.sto`` files, dicts, arrays);
+* :mod:`musco.io` — OpenSim Storage ``.sto``/``.mot`` reading and writing;
+* :mod:`musco.oracle` — the same simulations run by OpenSim 4.6 (reference).
+"""
+
+from .controls import Controls, MissingControlWarning, load_controls
+from .errors import ControlsError, ModelError, MuscoError, SimulationError, StoFormatError
+from .io.sto import StoTable, read_sto, write_sto
+from .model import Model, Result, native_available
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Controls",
+    "ControlsError",
+    "MissingControlWarning",
+    "Model",
+    "ModelError",
+    "MuscoError",
+    "Result",
+    "SimulationError",
+    "StoFormatError",
+    "StoTable",
+    "__version__",
+    "load_controls",
+    "native_available",
+    "read_sto",
+    "write_sto",
+]

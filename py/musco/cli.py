@@ -1,0 +1,253 @@
+"""The ``musco`` command.
+
+    musco simulate MODEL.osim --controls CONTROLS.sto --t-end T --accuracy A --out STATES.sto
+                   [--report-interval 0.01] [--t-start 0]
+    musco bench forward MODEL.osim --controls CONTROLS.sto --t-end T --accuracy A [--repeat N]
+                   [--report-interval 0.01] [--no-opensim]
+
+Bad input (missing or unreadable files, invalid controls, bad numbers) is one
+line on stderr and exit code 2; a simulation that fails part-way is exit code 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import warnings
+from collections.abc import Sequence
+from typing import Any, NoReturn
+
+import numpy as np
+
+__all__ = ["main"]
+
+PROG = "musco"
+
+
+class UserError(Exception):
+    """Bad input: reported as one line, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:  # one line instead of usage + message
+        raise UserError(f"{self.prog}: {message} (see '{self.prog} --help')")
+
+
+def _positive(name: str, allow_zero: bool = False):  # type: ignore[no-untyped-def]
+    def conv(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
+            raise argparse.ArgumentTypeError(f"{name} must be a {'non-negative' if allow_zero else 'positive'} number, got {text!r}")
+        return v
+
+    return conv
+
+
+def _count(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--repeat must be a whole number, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"--repeat must be at least 1, got {v}")
+    return v
+
+
+def _build_parser() -> _Parser:
+    p = _Parser(prog=PROG, description="musco: musculoskeletal forward dynamics matching OpenSim 4.6")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    def run_args(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("model", metavar="MODEL.osim", help="OpenSim model file")
+        sp.add_argument("--controls", metavar="CONTROLS.sto",
+                        help="controls table: time column + one column per actuator (default: all 0)")
+        sp.add_argument("--t-end", type=_positive("--t-end", allow_zero=True), required=True, metavar="T",
+                        help="final time [s]")
+        sp.add_argument("--t-start", type=_positive("--t-start", allow_zero=True), default=0.0, metavar="T0",
+                        help="initial time [s] (default 0)")
+        sp.add_argument("--accuracy", type=_positive("--accuracy"), default=1e-6, metavar="A",
+                        help="integrator accuracy (default 1e-6)")
+        sp.add_argument("--report-interval", type=_positive("--report-interval"), default=0.01, metavar="DT",
+                        help="time between reported states [s] (default 0.01)")
+
+    s = sub.add_parser("simulate", help="forward simulation, states written to a .sto file")
+    run_args(s)
+    s.add_argument("--out", required=True, metavar="STATES.sto", help="output states file")
+
+    b = sub.add_parser("bench", help="benchmarks")
+    bsub = b.add_subparsers(dest="bench", metavar="WHAT", parser_class=_Parser)
+    bsub.required = True
+    f = bsub.add_parser("forward", help="time a forward simulation in musco and in OpenSim")
+    run_args(f)
+    f.add_argument("--repeat", type=_count, default=3, metavar="N", help="musco runs; the best is reported (default 3)")
+    f.add_argument("--opensim-repeat", type=_count, default=1, metavar="N", help="OpenSim runs (default 1)")
+    f.add_argument("--no-opensim", action="store_true", help="do not run OpenSim even if it is installed")
+    return p
+
+
+def _check_file(path: str, what: str) -> None:
+    if not os.path.exists(path):
+        raise UserError(f"{what} {path}: no such file")
+    if os.path.isdir(path):
+        raise UserError(f"{what} {path}: is a directory")
+
+
+def _load(args: argparse.Namespace) -> tuple[Any, Any]:
+    from .controls import load_controls
+    from .model import Model
+
+    _check_file(args.model, "model")
+    if args.controls is not None:
+        _check_file(args.controls, "controls")
+    if not args.t_end > args.t_start:
+        raise UserError(f"--t-end ({args.t_end:g}) must be greater than --t-start ({args.t_start:g})")
+    if not args.accuracy < 1:
+        raise UserError(f"--accuracy must be less than 1, got {args.accuracy:g}")
+    model = Model.from_osim(args.model)
+    controls = load_controls(args.controls, model.actuator_names)
+    return model, controls
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from .errors import SimulationError
+
+    model, controls = _load(args)
+    out_dir = os.path.dirname(os.path.abspath(args.out))
+    if os.path.isdir(args.out):
+        raise UserError(f"--out {args.out}: is a directory")
+    try:
+        result = model.simulate(controls, args.t_end, accuracy=args.accuracy,
+                                report_interval=args.report_interval, t_start=args.t_start)
+    except SimulationError as e:
+        msg = f"{PROG}: simulation failed: {e}"
+        if e.result is not None and len(e.result) > 0:
+            os.makedirs(out_dir, exist_ok=True)
+            e.result.to_sto(args.out)
+            msg += f"; states up to t={e.result.time[-1]:g} s written to {args.out}"
+        print(msg, file=sys.stderr)
+        return 1
+    os.makedirs(out_dir, exist_ok=True)
+    result.to_sto(args.out)
+    wall = f" in {result.wall_time:.4g} s" if result.wall_time is not None else ""
+    print(f"{args.out}: {len(result)} times x {len(result.names)} states of {model.name}, "
+          f"t = {result.time[0]:g}..{result.time[-1]:g} s, simulated{wall}")
+    return 0
+
+
+def _max_coordinate_differences(a: Any, b: Any, motion: dict[str, str]) -> tuple[float, str, float, str]:
+    """(max |Δ| over rotational coordinates [deg], its coordinate, max over translational [m], its coordinate)."""
+    times = b.time
+    rot, rot_name, tra, tra_name = 0.0, "", 0.0, ""
+    for coord, kind in motion.items():
+        try:
+            ya = a[coord]
+            yb = b[coord]
+        except KeyError:
+            continue
+        if a.time.shape != times.shape or not np.allclose(a.time, times, rtol=0, atol=1e-12):
+            ya = np.interp(times, a.time, ya)
+        d = float(np.max(np.abs(ya - yb))) if ya.size else 0.0
+        if kind == "translational":
+            if d >= tra:
+                tra, tra_name = d, coord
+        else:
+            d = math.degrees(d)
+            if d >= rot:
+                rot, rot_name = d, coord
+    return rot, rot_name, tra, tra_name
+
+
+def _cmd_bench_forward(args: argparse.Namespace) -> int:
+    from .errors import SimulationError
+
+    model, controls = _load(args)
+    best = math.inf
+    result = None
+    for _ in range(args.repeat):
+        try:
+            result = model.simulate(controls, args.t_end, accuracy=args.accuracy,
+                                    report_interval=args.report_interval, t_start=args.t_start)
+        except SimulationError as e:
+            print(f"{PROG}: musco simulation failed: {e}", file=sys.stderr)
+            return 1
+        best = min(best, result.wall_time if result.wall_time is not None else math.inf)
+    print(f"case      {model.name} ({args.model}), t = {args.t_start:g}..{args.t_end:g} s, "
+          f"accuracy {args.accuracy:g}, report every {args.report_interval:g} s")
+    print(f"musco     {best:.6f} s  (best of {args.repeat})")
+    if args.no_opensim:
+        return 0
+    try:
+        from .oracle import opensim_forward as orc
+
+        orc._opensim()
+    except ImportError:
+        print("opensim   not installed (pip install opensim==4.6): OpenSim not timed")
+        return 0
+    ores = None
+    o_best, o_total = math.inf, math.inf
+    for _ in range(args.opensim_repeat):
+        try:
+            ores = orc.simulate(args.model, controls, args.t_end, accuracy=args.accuracy,
+                                report_interval=args.report_interval, t_start=args.t_start)
+        except orc.OracleError as e:
+            print(f"{PROG}: OpenSim simulation failed: {e}", file=sys.stderr)
+            return 1
+        o_best, o_total = min(o_best, ores.wall_integrate), min(o_total, ores.wall_total)
+    print(f"opensim   {o_best:.6f} s  (OpenSim {orc.opensim_version()}, best of {args.opensim_repeat}; "
+          f"{o_total:.4f} s with model loading and initSystem)")
+    ratio = o_best / best if best > 0 else math.inf
+    print(f"ratio     {ratio:.3g}x  (OpenSim time / musco time; > 1: musco is faster)")
+    assert result is not None and ores is not None
+    rot, rot_name, tra, tra_name = _max_coordinate_differences(result, ores, orc.coordinate_motion_types(args.model))
+    line = f"max |dq|  {rot:.3g} deg ({rot_name or '-'})"
+    if tra_name:
+        line += f", {tra:.3g} m ({tra_name})"
+    print(line + "  (musco vs OpenSim at the same accuracy, over all report times)")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``musco`` command; returns the exit code."""
+    from .errors import ModelError, MuscoError
+
+    parser = _build_parser()
+    with warnings.catch_warnings():
+        warnings.simplefilter("always")
+        warnings.showwarning = _show_warning
+        try:
+            args = parser.parse_args(argv)
+            if args.command == "simulate":
+                return _cmd_simulate(args)
+            return _cmd_bench_forward(args)
+        except UserError as e:
+            print(f"{PROG}: error: {e}", file=sys.stderr)
+            return 2
+        except (ModelError, MuscoError, ValueError, OSError, ImportError) as e:
+            print(f"{PROG}: error: {_one_line(e)}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            print(f"{PROG}: interrupted", file=sys.stderr)
+            return 130
+        except SystemExit as e:  # --help
+            return e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
+
+
+def _one_line(e: BaseException) -> str:
+    text = str(e).strip() or type(e).__name__
+    return " ".join(text.split())
+
+
+def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+                  file: Any = None, line: str | None = None) -> None:
+    text = " ".join(str(message).split())
+    print(f"{PROG}: warning: {text}", file=sys.stderr)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

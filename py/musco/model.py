@@ -1,0 +1,243 @@
+"""The user-facing model: an OpenSim ``.osim`` model run by the Rust engine."""
+
+from __future__ import annotations
+
+import os
+import time as _time
+from collections.abc import Iterator, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from ._timegrid import check_run_args
+from .controls import Controls, ControlsSource, load_controls
+from .errors import SimulationError
+from .io.sto import write_sto
+
+__all__ = ["Model", "Result", "native_available"]
+
+
+def _native_module() -> Any:
+    try:
+        from . import _native  # type: ignore[attr-defined]
+    except ImportError as e:
+        raise ImportError(
+            "musco's native engine (musco._native) is not built; install musco with "
+            "`pip install -e .` (needs a Rust toolchain and maturin)"
+        ) from e
+    return _native
+
+
+def native_available() -> bool:
+    """True when the Rust engine ``musco._native`` can be imported."""
+    try:
+        _native_module()
+    except ImportError:
+        return False
+    return True
+
+
+class Result:
+    """A simulated trajectory: ``time`` (n,), ``states`` (n, len(names)), ``names``.
+
+    ``names`` are OpenSim state-variable paths in OpenSim's order (e.g.
+    ``/jointset/r_elbow/r_elbow_flex/value``); angles are in radians.
+    ``result[name]`` gives one column; besides the full path, a unique trailing
+    part (``'r_elbow_flex/value'``, ``'BIClong/fiber_length'``) or a bare
+    coordinate name (its ``value`` column) is accepted.
+    """
+
+    def __init__(
+        self,
+        time: np.ndarray,
+        states: np.ndarray,
+        names: Sequence[str],
+        *,
+        model_name: str = "musco",
+        wall_time: float | None = None,
+    ) -> None:
+        self.time = np.asarray(time, dtype=float)
+        self.states = np.asarray(states, dtype=float).reshape(self.time.shape[0], len(names))
+        self.names = list(names)
+        self.model_name = model_name
+        self.wall_time = wall_time
+        self._index = {n: i for i, n in enumerate(self.names)}
+
+    def __len__(self) -> int:
+        return int(self.time.shape[0])
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.names)
+
+    def __contains__(self, name: object) -> bool:
+        try:
+            self.index(name)  # type: ignore[arg-type]
+        except KeyError:
+            return False
+        return True
+
+    def __repr__(self) -> str:
+        span = f"{self.time[0]:g}..{self.time[-1]:g} s" if len(self) else "empty"
+        return f"<musco.Result {self.model_name}: {len(self)} times ({span}), {len(self.names)} states>"
+
+    def index(self, name: str) -> int:
+        """Column index of ``name`` (full path, unique trailing part, or coordinate name)."""
+        if name in self._index:
+            return self._index[name]
+        for candidate in (f"/{name}/value", f"/{name}"):
+            hits = [i for n, i in self._index.items() if n.endswith(candidate)]
+            if len(hits) == 1:
+                return hits[0]
+            if len(hits) > 1:
+                raise KeyError(f"{name!r} is ambiguous: {[self.names[i] for i in hits]}")
+        raise KeyError(f"no state {name!r} in result (states: {', '.join(self.names[:6])}, ...)")
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.states[:, self.index(name)]
+
+    def to_dict(self) -> dict[str, np.ndarray]:
+        out = {"time": self.time}
+        out.update({n: self.states[:, i] for i, n in enumerate(self.names)})
+        return out
+
+    def to_sto(self, path: str | os.PathLike[str], name: str | None = None) -> None:
+        """Write an OpenSim states file (state paths as columns, radians, ``inDegrees=no``)."""
+        write_sto(path, self.time, self.names, self.states, name=name or self.model_name, in_degrees=False)
+
+
+class Model:
+    """An OpenSim model loaded by musco's engine.
+
+    >>> m = Model.from_osim("models/Arm26/arm26.osim")      # doctest: +SKIP
+    >>> r = m.simulate("models/Arm26/arm26_controls.sto", t_end=1.0)  # doctest: +SKIP
+    >>> r["r_elbow_flex"][-1]                                  # doctest: +SKIP
+    """
+
+    def __init__(self, native: Any, path: str | None = None) -> None:
+        self._native = native
+        self.path = path
+
+    @classmethod
+    def from_osim(cls, path: str | os.PathLike[str]) -> "Model":
+        """Load an ``.osim`` file. Raises :class:`musco.ModelError` (a ValueError) naming the
+        file, component and field when the model can't be used."""
+        native = _native_module()
+        spath = os.fspath(path)
+        if not os.path.isfile(spath):
+            raise native.ModelError(f"{spath}: no such model file")
+        return cls(native.NativeModel.from_osim(spath), spath)
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def name(self) -> str:
+        return str(self._native.name)
+
+    @property
+    def coordinate_names(self) -> list[str]:
+        return list(self._native.coordinate_names)
+
+    @property
+    def state_names(self) -> list[str]:
+        return list(self._native.state_names)
+
+    @property
+    def actuator_names(self) -> list[str]:
+        return list(self._native.actuator_names)
+
+    @property
+    def muscle_names(self) -> list[str]:
+        return list(self._native.muscle_names)
+
+    def default_q(self) -> np.ndarray:
+        """Default coordinate values (model order, radians or metres)."""
+        return np.asarray(self._native.default_q(), dtype=float).copy()
+
+    def __repr__(self) -> str:
+        return (
+            f"<musco.Model {self.name}: {len(self.coordinate_names)} coordinates, "
+            f"{len(self.actuator_names)} actuators ({len(self.muscle_names)} muscles)>"
+        )
+
+    # ------------------------------------------------------------------ simulation
+    def controls(self, source: ControlsSource) -> Controls:
+        """Validate a controls source against this model (see :func:`musco.load_controls`)."""
+        return load_controls(source, self.actuator_names)
+
+    def simulate(
+        self,
+        controls: ControlsSource = None,
+        t_end: float | None = None,
+        *,
+        accuracy: float = 1e-6,
+        report_interval: float = 0.01,
+        t_start: float = 0.0,
+    ) -> Result:
+        """Forward simulation from the default pose with equilibrated muscles.
+
+        ``controls``: a controls source (see :mod:`musco.controls`); ``None`` is all zero.
+        Reports every state at ``t_start, t_start + report_interval, ..., t_end``.
+        Raises :class:`musco.SimulationError` (with the partial result) if the
+        integration fails.
+        """
+        if t_end is None:
+            raise TypeError("simulate() needs t_end")
+        t_end, accuracy, report_interval, t_start = (float(x) for x in (t_end, accuracy, report_interval, t_start))
+        check_run_args(t_end, accuracy, report_interval, t_start)
+        ctrl = load_controls(controls, self.actuator_names)
+        times, matrix = ctrl.as_native()
+        native = _native_module()
+        names = self.state_names
+        t0 = _time.perf_counter()
+        try:
+            t, y = self._native.simulate(times, matrix, t_end, accuracy, report_interval, t_start)
+        except native.SimulationError as e:
+            partial = Result(
+                np.asarray(getattr(e, "time", np.zeros(0)), dtype=float),
+                np.asarray(getattr(e, "states", np.zeros((0, len(names)))), dtype=float),
+                names,
+                model_name=self.name,
+            )
+            raise SimulationError(f"{self.name}: {e}", partial) from e
+        wall = _time.perf_counter() - t0
+        return Result(np.asarray(t), np.asarray(y), names, model_name=self.name, wall_time=wall)
+
+    # ------------------------------------------------------------------ paths
+    def q(self, q: None | Mapping[str, float] | Sequence[float] | np.ndarray = None) -> np.ndarray:
+        """A full coordinate vector: ``None`` → defaults, a mapping overrides defaults by
+        coordinate name, a sequence must have one value per coordinate."""
+        names = self.coordinate_names
+        if q is None:
+            return self.default_q()
+        if isinstance(q, Mapping):
+            out = self.default_q()
+            for k, v in q.items():
+                if k not in names:
+                    raise ValueError(f"{self.name}: no coordinate {k!r} (coordinates: {', '.join(names)})")
+                out[names.index(k)] = float(v)
+            return out
+        arr = np.asarray(q, dtype=float)
+        if arr.shape != (len(names),):
+            raise ValueError(f"{self.name}: q must have {len(names)} values ({', '.join(names)}), got shape {arr.shape}")
+        return np.ascontiguousarray(arr)
+
+    def _check_muscle(self, muscle: str) -> None:
+        if muscle not in self.muscle_names:
+            raise ValueError(f"{self.name}: no muscle {muscle!r} (muscles: {', '.join(self.muscle_names)})")
+
+    def muscle_length(self, muscle: str, q: None | Mapping[str, float] | Sequence[float] | np.ndarray = None) -> float:
+        """Path length [m] of ``muscle`` at coordinates ``q`` (speeds 0)."""
+        self._check_muscle(muscle)
+        return float(self._native.muscle_length(muscle, self.q(q)))
+
+    def moment_arm(
+        self,
+        muscle: str,
+        coordinate: str,
+        q: None | Mapping[str, float] | Sequence[float] | np.ndarray = None,
+    ) -> float:
+        """Moment arm of ``muscle`` about ``coordinate`` at ``q``, as OpenSim's
+        ``Muscle::computeMomentArm`` ([m] for rotational coordinates)."""
+        self._check_muscle(muscle)
+        if coordinate not in self.coordinate_names:
+            raise ValueError(f"{self.name}: no coordinate {coordinate!r}")
+        return float(self._native.moment_arm(muscle, coordinate, self.q(q)))

@@ -1,0 +1,90 @@
+"""Shared pytest setup for musco.
+
+Markers (set here, used with ``-m``):
+
+* ``native``  — needs the Rust engine ``musco._native`` (skipped when it can't be imported);
+* ``opensim`` — needs OpenSim 4.6, the oracle (skipped when ``opensim`` can't be imported);
+* ``slow``    — runs OpenSim at tight accuracy (results are cached, see ``oracle_cache``).
+
+``MUSCO_REQUIRE_NATIVE=1`` / ``MUSCO_REQUIRE_OPENSIM=1`` (set by ``.ci/run``) turn
+those skips into failures, so CI cannot pass by skipping.
+
+OpenSim reference runs are cached in ``$MUSCO_ORACLE_CACHE`` if set, else in
+pytest's cache directory (``.pytest_cache/d/musco-oracle``; ``pytest --cache-clear``
+or a fresh clone recomputes them).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+MODELS = REPO / "models"
+
+try:
+    import musco  # noqa: F401  (installed, e.g. `pip install -e .`)
+except ImportError:  # a bare checkout: use the package in py/
+    sys.path.insert(0, str(REPO / "py"))
+
+
+def _importable(module: str) -> tuple[bool, str]:
+    try:
+        __import__(module)
+    except ImportError as e:
+        return False, f"{module} can't be imported ({e})"
+    return True, ""
+
+
+HAVE_NATIVE, WHY_NO_NATIVE = _importable("musco._native")
+HAVE_OPENSIM, WHY_NO_OPENSIM = _importable("opensim")
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line("markers", "native: needs the Rust engine musco._native (build it: pip install -e .)")
+    config.addinivalue_line("markers", "opensim: needs OpenSim 4.6 Python (pip install opensim==4.6)")
+    config.addinivalue_line("markers", "slow: runs OpenSim at tight accuracy (cached between runs)")
+    if HAVE_OPENSIM:
+        import opensim
+
+        opensim.Logger.removeFileSink()  # no opensim.log in the working directory
+        opensim.Logger.setLevelString(os.environ.get("MUSCO_OPENSIM_LOG", "Error"))
+
+
+def _required(var: str) -> bool:
+    return os.environ.get(var, "") not in ("", "0", "false", "no")
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        if "native" in item.keywords and not HAVE_NATIVE and not _required("MUSCO_REQUIRE_NATIVE"):
+            item.add_marker(pytest.mark.skip(reason=f"musco's native engine is not built: {WHY_NO_NATIVE}"))
+        if "opensim" in item.keywords and not HAVE_OPENSIM and not _required("MUSCO_REQUIRE_OPENSIM"):
+            item.add_marker(pytest.mark.skip(reason=f"the OpenSim oracle is not installed: {WHY_NO_OPENSIM}"))
+
+
+def pytest_runtest_setup(item: pytest.Item) -> None:
+    if "native" in item.keywords and not HAVE_NATIVE:
+        pytest.fail(f"MUSCO_REQUIRE_NATIVE is set but {WHY_NO_NATIVE}", pytrace=False)
+    if "opensim" in item.keywords and not HAVE_OPENSIM:
+        pytest.fail(f"MUSCO_REQUIRE_OPENSIM is set but {WHY_NO_OPENSIM}", pytrace=False)
+
+
+@pytest.fixture(scope="session")
+def models_dir() -> Path:
+    """The bundled models folder (``models/`` at the repository root)."""
+    return MODELS
+
+
+@pytest.fixture(scope="session")
+def oracle_cache(request: pytest.FixtureRequest) -> Path:
+    """Folder for cached OpenSim reference runs."""
+    env = os.environ.get("MUSCO_ORACLE_CACHE")
+    if env:
+        path = Path(env)
+        path.mkdir(parents=True, exist_ok=True)
+        return path
+    return Path(request.config.cache.mkdir("musco-oracle"))
