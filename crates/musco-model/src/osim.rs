@@ -31,11 +31,19 @@ const COSMETIC: &[&str] = &[
 pub(crate) struct Ctx<'a> {
     pub file: PathBuf,
     pub doc: &'a Document<'a>,
+    /// byte offset of the start of each line (line numbers in O(log n))
+    pub line_starts: Vec<usize>,
 }
 
 impl<'a> Ctx<'a> {
+    pub fn new(file: PathBuf, doc: &'a Document<'a>, text: &str) -> Ctx<'a> {
+        let mut line_starts = vec![0];
+        line_starts.extend(text.bytes().enumerate().filter(|(_, b)| *b == b'\n').map(|(i, _)| i + 1));
+        Ctx { file, doc, line_starts }
+    }
     pub fn line(&self, n: Node) -> u32 {
-        self.doc.text_pos_at(n.range().start).row
+        let pos = n.range().start;
+        (self.line_starts.partition_point(|&s| s <= pos)) as u32
     }
     pub fn invalid(&self, n: Node, ctype: &str, name: &str, field: &str, msg: impl Into<String>) -> ModelError {
         ModelError::Invalid {
@@ -249,7 +257,7 @@ pub fn from_osim_file(path: &Path) -> Result<Model, ModelError> {
 pub fn from_osim_str(text: &str, path: &Path) -> Result<Model, ModelError> {
     let file = path.to_path_buf();
     let doc = Document::parse(text).map_err(|e| ModelError::Xml { file: file.clone(), line: e.pos().row, message: e.to_string() })?;
-    let ctx = Ctx { file, doc: &doc };
+    let ctx = Ctx::new(file, &doc, text);
     let root = doc.root_element();
     if root.tag_name().name() != "OpenSimDocument" {
         return Err(ctx.invalid(root, "document", "", "root", format!("expected <OpenSimDocument>, found <{}>", root.tag_name().name())));

@@ -76,7 +76,8 @@ fn bad_number_names_field_and_line() {
     let e = err_of(&bad);
     assert_eq!(e.component(), Some(("Thelen2003Muscle", "TRIlong")));
     assert_eq!(e.field(), Some("max_isometric_force"));
-    assert!(e.line().unwrap() > 100);
+    let expected = std::fs::read_to_string(models_dir().join("Arm26/arm26.osim")).unwrap().lines().position(|l| l.contains("<max_isometric_force>798.51999999999998")).unwrap() as u32 + 1;
+    assert_eq!(e.line(), Some(expected), "{e}");
 }
 
 #[test]
