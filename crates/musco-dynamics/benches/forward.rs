@@ -44,6 +44,31 @@ fn main() {
         });
         println!("forward_dynamics {rel:45} {:8.3} µs/eval", t / n as f64 * 1e6);
     }
+    // Pieces of one evaluation on arm26.
+    {
+        let m = model("Arm26/arm26.osim");
+        let mut d = Data::new(&m);
+        init_specs(&m, &mut d);
+        musco_dynamics::fwd_kinematics(&m, &mut d);
+        let n = 200_000;
+        let t = best_of(3, || {
+            for _ in 0..n {
+                musco_dynamics::kinematics::fwd_position(&m, &mut d);
+                musco_dynamics::kinematics::fwd_velocity(&m, &mut d);
+            }
+        });
+        println!("arm26 fwd_position+fwd_velocity {:8.3} µs", t / n as f64 * 1e6);
+        if let musco_model::MuscleModel::Thelen2003(p) = &m.muscles[0].model {
+            let mut acc = 0.0;
+            let t = best_of(3, || {
+                for i in 0..n {
+                    let o = musco_muscle::thelen_2003::calc_dynamics(p, 0.5, 0.5, p.optimal_fiber_length * (1.0 + 1e-7 * i as f64), 0.3, 0.01);
+                    acc += o.tendon_force;
+                }
+            });
+            println!("thelen calc_dynamics {:8.3} µs ({acc:.1})", t / n as f64 * 1e6);
+        }
+    }
     let m = model("Arm26/arm26.osim");
     let ctrl: Vec<f64> = m.actuators.iter().map(|a| if m.actuator_name(*a).starts_with("TRI") { 0.1 } else { 1.0 }).collect();
     let opts = SimulateOptions { t_start: 0.0, t_end: 1.0, report_interval: 0.01, integrator: RkMersonSettings { accuracy: 1e-6, ..Default::default() } };
@@ -52,3 +77,6 @@ fn main() {
     });
     println!("simulate arm26 1 s at accuracy 1e-6: {:.2} ms", t * 1e3);
 }
+
+#[allow(dead_code)]
+fn thelen_cost() {}

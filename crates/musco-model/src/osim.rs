@@ -30,16 +30,16 @@ const COSMETIC: &[&str] = &[
 
 pub(crate) struct Ctx<'a> {
     pub file: PathBuf,
-    pub doc: &'a Document<'a>,
     /// byte offset of the start of each line (line numbers in O(log n))
     pub line_starts: Vec<usize>,
+    _doc: std::marker::PhantomData<&'a ()>,
 }
 
 impl<'a> Ctx<'a> {
-    pub fn new(file: PathBuf, doc: &'a Document<'a>, text: &str) -> Ctx<'a> {
+    pub fn new(file: PathBuf, _doc: &'a Document<'a>, text: &str) -> Ctx<'a> {
         let mut line_starts = vec![0];
         line_starts.extend(text.bytes().enumerate().filter(|(_, b)| *b == b'\n').map(|(i, _)| i + 1));
-        Ctx { file, doc, line_starts }
+        Ctx { file, line_starts, _doc: std::marker::PhantomData }
     }
     pub fn line(&self, n: Node) -> u32 {
         let pos = n.range().start;
