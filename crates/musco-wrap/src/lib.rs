@@ -184,6 +184,13 @@ mod path;
 mod sphere;
 mod vec3;
 
+#[cfg(test)]
+extern crate self as musco_wrap;
+#[cfg(test)]
+mod oracle;
+#[cfg(test)]
+mod equivalence_tests;
+
 pub use path::{
     compute_path, lengthening_speed, path_length, point_forces, segment_directions, PathPoint,
     PathPointInput, PathWrapSpec, PointKind, SegmentDirection, WrapCache, WrapOutcome, WrappedPath,

@@ -1,0 +1,54 @@
+//! The pre-optimisation implementation (commit ec12ea0, verified against
+//! OpenSim 4.6), kept verbatim apart from module paths as the oracle of the
+//! equivalence tests (`src/equivalence_tests.rs`). Test builds only.
+#![allow(dead_code, clippy::all)]
+
+mod cylinder;
+mod ellipsoid;
+pub mod path;
+mod sphere;
+mod vec3;
+
+use crate::{PreviousWrap, SegmentWrap, Vec3, WrapGeometry, WrapMethod, WrapStatus, WrapSurface};
+use vec3::{NAN3, V3};
+
+pub(crate) struct LineWrap {
+    pub status: WrapStatus,
+    pub r1: V3,
+    pub r2: V3,
+    pub length: f64,
+    pub c1: V3,
+    pub flag: bool,
+}
+
+impl LineWrap {
+    pub(crate) fn no_wrap(status: WrapStatus) -> LineWrap {
+        LineWrap { status, r1: NAN3, r2: NAN3, length: 0.0, c1: NAN3, flag: false }
+    }
+}
+
+pub fn wrap_segment(
+    surface: &WrapSurface,
+    method: WrapMethod,
+    p1: Vec3,
+    p2: Vec3,
+    single_wrap: bool,
+    previous: &PreviousWrap,
+    display: Option<&mut Vec<Vec3>>,
+) -> SegmentWrap {
+    let (axis, sign) = surface.quadrant.axis_sign();
+    let (p1, p2) = (V3(p1), V3(p2));
+    let mut r = match surface.geometry {
+        WrapGeometry::Cylinder { radius, length } => {
+            cylinder::wrap_line(radius, length, axis, sign, single_wrap, p1, p2, display)
+        }
+        WrapGeometry::Ellipsoid { dimensions } => {
+            ellipsoid::wrap_line(V3(dimensions), axis, sign, method, p1, p2, V3(previous.c1), display)
+        }
+        WrapGeometry::Sphere { radius } => sphere::wrap_line(radius, axis, sign, p1, p2, display),
+    };
+    if !matches!(surface.geometry, WrapGeometry::Ellipsoid { .. }) {
+        r.c1 = V3(previous.c1);
+    }
+    SegmentWrap { status: r.status, r1: r.r1.0, r2: r.r2.0, length: r.length, c1: r.c1.0 }
+}
