@@ -90,26 +90,30 @@ pub fn init_specs(model: &Model, data: &mut Data) {
 }
 
 /// Evaluates path `m` at the current positions and velocities: fills the
-/// wrapped point list, `mtu_length[m]` and `mtu_speed[m]`. Needs
-/// `fwd_position` and `fwd_velocity`.
+/// wrapped point list, the segment directions, `mtu_length[m]` and
+/// `mtu_speed[m]`. Needs `fwd_position` and `fwd_velocity`.
 pub fn eval_path(model: &Model, data: &mut Data, m: usize) {
     let path = &model.muscles[m].path;
     let q = &data.q;
     let u = &data.u;
     let pd = &mut data.paths[m];
+    let direct = path.wraps.is_empty();
     pd.input.clear();
     pd.loc_b.clear();
     pd.vel_b.clear();
     pd.dpdq_b.clear();
+    if direct {
+        pd.out.points.clear();
+    }
     for (i, pt) in path.points.iter().enumerate() {
-        let (loc_f, vel_f, dpdq_f) = match &pt.kind {
-            PathPointKind::Fixed => (pt.location, Vec3::ZERO, None),
+        let (loc_b, vel_b, dpdq) = match &pt.kind {
+            PathPointKind::Fixed => (pt.location_in_body, Vec3::ZERO, None),
             PathPointKind::Conditional { coord, range } => {
                 let x = q[*coord];
                 if !(x >= range[0] - 1e-5 && x <= range[1] + 1e-5) {
                     continue;
                 }
-                (pt.location, Vec3::ZERO, None)
+                (pt.location_in_body, Vec3::ZERO, None)
             }
             PathPointKind::Moving { x, y, z } => {
                 let mut loc = Vec3::ZERO;
@@ -130,38 +134,58 @@ pub fn eval_path(model: &Model, data: &mut Data, m: usize) {
                         None => loc[k] = comp.function.value(0.0),
                     }
                 }
-                (loc, vel, coord.map(|c| (c, dp)))
+                (pt.x_bf.apply(loc), pt.x_bf.r.mul_vec(vel), coord.map(|c| (c, pt.x_bf.r.mul_vec(dp))))
             }
         };
-        let loc_b = pt.x_bf.apply(loc_f);
         let R = data.body_r[pt.body];
-        pd.input.push(mw::PathPointInput { position: v3(data.body_p[pt.body] + R.mul_vec(loc_b)), body: pt.body, set_index: i });
+        let pg = v3(data.body_p[pt.body] + R.mul_vec(loc_b));
+        if direct {
+            let j = pd.input.len();
+            pd.out.points.push(mw::PathPoint { kind: mw::PointKind::Path(j), position: pg, attachment: pg, body: pt.body });
+        }
+        pd.input.push(mw::PathPointInput { position: pg, body: pt.body, set_index: i });
         pd.loc_b.push(loc_b);
-        pd.vel_b.push(pt.x_bf.r.mul_vec(vel_f));
-        pd.dpdq_b.push(dpdq_f.map(|(c, d)| (c, pt.x_bf.r.mul_vec(d))));
+        pd.vel_b.push(vel_b);
+        pd.dpdq_b.push(dpdq);
     }
-    for (k, w) in path.wraps.iter().enumerate() {
-        let wo = &model.wrap_objects[w.wrap_object];
-        let R = data.body_r[wo.body].mul_mat(&wo.x_bw.r);
-        let p = data.body_p[wo.body] + data.body_r[wo.body].mul_vec(wo.x_bw.p);
-        pd.poses[k] = mw::Pose { rotation: R.0, origin: p.0 };
+    if !direct {
+        for (k, w) in path.wraps.iter().enumerate() {
+            let wo = &model.wrap_objects[w.wrap_object];
+            let R = data.body_r[wo.body].mul_mat(&wo.x_bw.r);
+            let p = data.body_p[wo.body] + data.body_r[wo.body].mul_vec(wo.x_bw.p);
+            pd.poses[k] = mw::Pose { rotation: R.0, origin: p.0 };
+        }
+        mw::compute_path(&pd.input, path.points.len(), &pd.specs, &pd.poses, &mut pd.cache, &mut pd.out);
     }
-    let length = mw::compute_path(&pd.input, path.points.len(), &pd.specs, &pd.poses, &mut pd.cache, &mut pd.out);
-    // Velocities of the wrapped path's points.
+    // Velocities of the path's points, evaluated where each point is
+    // attached now (OpenSim's tangent points may keep a frozen `position`
+    // for lengths and directions).
     let npts = pd.out.points.len();
     for i in 0..npts {
         let pp = pd.out.points[i];
-        // OpenSim evaluates velocities where the point is attached now; the
-        // length and directions use its (possibly frozen) `position`.
-        let v = data.body_v[pp.body].point_velocity(from3(pp.attachment));
-        let v = match pp.kind {
-            mw::PointKind::Path(j) => v + data.body_r[pp.body].mul_vec(pd.vel_b[j]),
-            mw::PointKind::Tangent { .. } => v,
-        };
+        let mut v = data.body_v[pp.body].point_velocity(from3(pp.attachment));
+        if let mw::PointKind::Path(j) = pp.kind {
+            if pd.dpdq_b[j].is_some() {
+                v += data.body_r[pp.body].mul_vec(pd.vel_b[j]);
+            }
+        }
         pd.vels[i] = v.0;
     }
-    data.mtu_length[m] = length;
-    data.mtu_speed[m] = mw::lengthening_speed(&pd.out.points[..npts], &pd.vels[..npts]);
+    // One pass over the segments: directions (for forces), length, speed.
+    let mut length = 0.0;
+    let mut speed = 0.0;
+    for i in 0..npts.saturating_sub(1) {
+        let (a, b) = (&pd.out.points[i], &pd.out.points[i + 1]);
+        let d = from3(b.position) - from3(a.position);
+        let len = d.norm();
+        let unit = if len < mw::SIGNIFICANT_REAL { d * f64::NAN } else { d * (1.0 / len) };
+        pd.dirs[i] = mw::SegmentDirection { unit: unit.0, length: len, same_body: a.body == b.body };
+        let dv = from3(pd.vels[i + 1]) - from3(pd.vels[i]);
+        speed += if len < f64::EPSILON { dv.norm() } else { dv.dot(d) / len };
+        length += len;
+    }
+    data.mtu_length[m] = if direct { length } else { pd.out.length };
+    data.mtu_speed[m] = speed;
 }
 
 /// Adds the forces of tension `tension` [N] along path `m` (as last
@@ -169,12 +193,22 @@ pub fn eval_path(model: &Model, data: &mut Data, m: usize) {
 pub fn apply_tension(data: &mut Data, m: usize, tension: f64) {
     let pd = &mut data.paths[m];
     let n = pd.out.points.len();
-    let ns = mw::segment_directions(&pd.out.points[..n], &mut pd.dirs);
-    mw::point_forces(&pd.out.points[..n], tension, &pd.dirs[..ns], &mut pd.forces);
+    let ns = n.saturating_sub(1);
+    // Force at each point: +T·û towards the next point and −T·û from the
+    // previous one, for segments joining different bodies only.
+    let mut prev: Option<Vec3> = None;
     for i in 0..n {
-        let pp = pd.out.points[i];
-        let f = from3(pd.forces[i]);
+        let mut f = Vec3::ZERO;
+        if let Some(pu) = prev.take() {
+            f -= pu * tension;
+        }
+        if i < ns && !pd.dirs[i].same_body {
+            let u = from3(pd.dirs[i].unit);
+            f += u * tension;
+            prev = Some(u);
+        }
         if f != Vec3::ZERO {
+            let pp = pd.out.points[i];
             data.body_f[pp.body] = data.body_f[pp.body].add(&Force::at_point(from3(pp.attachment), f));
         }
     }

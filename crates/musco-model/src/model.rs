@@ -107,6 +107,8 @@ pub struct PathPoint {
     pub x_bf: Transform,
     /// location in the parent frame [m] (for a MovingPathPoint: unused)
     pub location: Vec3,
+    /// location in the body frame [m] (x_bf applied to `location`)
+    pub location_in_body: Vec3,
     pub kind: PathPointKind,
 }
 

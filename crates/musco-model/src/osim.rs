@@ -1035,7 +1035,8 @@ fn parse_path_point(b: &Builder, mp: &Props, pt: Node) -> Result<PathPoint, Mode
         "PathPoint" => {
             p.only(&["socket_parent_frame", "location"])?;
             let fr = frame_of(&p)?;
-            Ok(PathPoint { name: p.name.clone(), body: fr.body, x_bf: fr.x_bf, location: p.vec3_or("location", Vec3::ZERO)?, kind: PathPointKind::Fixed })
+            let location = p.vec3_or("location", Vec3::ZERO)?;
+            Ok(PathPoint { name: p.name.clone(), body: fr.body, x_bf: fr.x_bf, location, location_in_body: fr.x_bf.apply(location), kind: PathPointKind::Fixed })
         }
         "ConditionalPathPoint" => {
             p.only(&["socket_parent_frame", "location", "socket_coordinate", "range"])?;
@@ -1043,11 +1044,13 @@ fn parse_path_point(b: &Builder, mp: &Props, pt: Node) -> Result<PathPoint, Mode
             let coord = coord_of(&p, "socket_coordinate")?
                 .ok_or_else(|| mp.err(pt, &format!("ConditionalPathPoint '{}'.socket_coordinate", p.name), "missing coordinate"))?;
             let r = p.vec_or("range", 2, &[-0.1, 0.1])?;
+            let location = p.vec3_or("location", Vec3::ZERO)?;
             Ok(PathPoint {
                 name: p.name.clone(),
                 body: fr.body,
                 x_bf: fr.x_bf,
-                location: p.vec3_or("location", Vec3::ZERO)?,
+                location,
+                location_in_body: fr.x_bf.apply(location),
                 kind: PathPointKind::Conditional { coord, range: [r[0], r[1]] },
             })
         }
@@ -1073,7 +1076,14 @@ fn parse_path_point(b: &Builder, mp: &Props, pt: Node) -> Result<PathPoint, Mode
             if cs.windows(2).any(|w| w[0] != w[1]) {
                 return Err(mp.err(pt, &format!("MovingPathPoint '{}'", p.name), "x, y and z must depend on the same coordinate (as OpenSim requires)"));
             }
-            Ok(PathPoint { name: p.name.clone(), body: fr.body, x_bf: fr.x_bf, location: Vec3::ZERO, kind: PathPointKind::Moving { x, y, z } })
+            Ok(PathPoint {
+                name: p.name.clone(),
+                body: fr.body,
+                x_bf: fr.x_bf,
+                location: Vec3::ZERO,
+                location_in_body: Vec3::ZERO,
+                kind: PathPointKind::Moving { x, y, z },
+            })
         }
         _ => Err(ctx.unsupported(pt, &format!("PathPointSet of {} '{}'", mp.ctype, mp.name))),
     }
