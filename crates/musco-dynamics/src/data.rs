@@ -36,6 +36,8 @@ pub struct Data {
     pub joint_pfm: Vec<Vec3>,
     /// rotated rotation axes b₁..b₃ in F (nj)
     pub joint_b: Vec<[Vec3; 3]>,
+    /// (f′, f″) of each transform axis function at the current q (nj×6)
+    pub joint_d: Vec<[(f64, f64); 6]>,
     /// ∂ω_FM/∂u in F, per coordinate (nq)
     pub hw: Vec<Vec3>,
     /// ∂v_FM/∂u in F, per coordinate (nq)
@@ -146,6 +148,7 @@ impl Data {
             joint_pm: vec![Vec3::ZERO; nj],
             joint_pfm: vec![Vec3::ZERO; nj],
             joint_b: vec![[Vec3::ZERO; 3]; nj],
+            joint_d: vec![[(0.0, 0.0); 6]; nj],
             hw: vec![Vec3::ZERO; nq],
             hv: vec![Vec3::ZERO; nq],
             S: vec![Motion::ZERO; nq],

@@ -12,7 +12,7 @@
 
 use crate::data::Data;
 use crate::spatial::Motion;
-use musco_model::{Mat33, Model, Vec3};
+use musco_model::{Function, Mat33, Model, Vec3};
 
 /// Value and first two derivatives of a transform axis' function at the
 /// current coordinate; (f(0), 0, 0) for an axis without a coordinate.
@@ -20,12 +20,16 @@ use musco_model::{Mat33, Model, Vec3};
 fn axis_eval(model: &Model, j: usize, k: usize, q: &[f64]) -> (f64, f64, f64, Option<usize>) {
     let joint = &model.joints[j];
     let ax = &joint.axes[k];
-    match ax.coord {
-        None => (ax.function.value(0.0), 0.0, 0.0, None),
-        Some(lc) => {
+    match (ax.coord, &ax.function) {
+        (None, f) => (f.value(0.0), 0.0, 0.0, None),
+        (Some(lc), Function::Linear { slope, intercept }) => {
+            let c = joint.coords[lc];
+            (slope * q[c] + intercept, *slope, 0.0, Some(c))
+        }
+        (Some(lc), f) => {
             let c = joint.coords[lc];
             let x = q[c];
-            (ax.function.value(x), ax.function.d1(x), ax.function.d2(x), Some(c))
+            (f.value(x), f.d1(x), f.d2(x), Some(c))
         }
     }
 }
@@ -46,7 +50,8 @@ pub fn fwd_position(model: &Model, data: &mut Data) {
         // Rotations in order, tracking the rotated axes b_k (in F).
         let mut R = Mat33::IDENTITY;
         for k in 0..3 {
-            let (th, d1, _, c) = axis_eval(model, j, k, &data.q);
+            let (th, d1, d2, c) = axis_eval(model, j, k, &data.q);
+            data.joint_d[j][k] = (d1, d2);
             let a = joint.axes[k].axis;
             let b = R.mul_vec(a);
             data.joint_b[j][k] = b;
@@ -59,7 +64,8 @@ pub fn fwd_position(model: &Model, data: &mut Data) {
         }
         let mut pFM = Vec3::ZERO;
         for k in 3..6 {
-            let (t, d1, _, c) = axis_eval(model, j, k, &data.q);
+            let (t, d1, d2, c) = axis_eval(model, j, k, &data.q);
+            data.joint_d[j][k] = (d1, d2);
             let a = joint.axes[k].axis;
             pFM += a * t;
             if let Some(c) = c {
@@ -102,8 +108,9 @@ pub fn fwd_velocity(model: &Model, data: &mut Data) {
         let mut vFM = Vec3::ZERO;
         let mut aFM = Vec3::ZERO;
         for k in 0..6 {
-            let (_, d1, d2, c) = axis_eval(model, j, k, &data.q);
-            let Some(c) = c else { continue };
+            let Some(lc) = joint.axes[k].coord else { continue };
+            let c = joint.coords[lc];
+            let (d1, d2) = data.joint_d[j][k];
             let qd = data.u[c];
             let rate = d1 * qd;
             if k < 3 {
