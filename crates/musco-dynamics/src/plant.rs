@@ -126,6 +126,7 @@ impl Plant {
     /// Satisfies the constraints, then puts every muscle in equilibrium
     /// (OpenSim's `initSystem` assembly followed by `equilibrateMuscles`).
     pub fn equilibrate(&mut self) -> Result<(), SimulationError> {
+        self.integrator.f0_valid = false;
         let (model, data) = (&*self.model, &mut self.data);
         if !project(model, data, 1e-12) {
             return Err(SimulationError::Projection { t: data.t });
@@ -167,8 +168,11 @@ impl Plant {
         let nq = self.layout.nq;
         let ny = self.layout.ny;
         let mut t0 = self.data.t;
-        self.layout.pack(&self.data, &mut self.integrator.y0);
-        self.eval(t0, Which::Y0)?;
+        if !self.integrator.f0_valid {
+            self.layout.pack(&self.data, &mut self.integrator.y0);
+            self.eval(t0, Which::Y0)?;
+            self.integrator.f0_valid = true;
+        }
         while t0 < t_end {
             self.integrator.set_scale(nq);
             loop {
@@ -204,17 +208,15 @@ impl Plant {
                     break;
                 }
                 self.integrator.stats.error_test_failures += 1;
-                if std::env::var_os("MUSCO_DEBUG_STEPS").is_some() {
-                    let i = &self.integrator;
-                    let worst = (0..i.yerr.len()).max_by(|&a, &b| (i.yerr[a] * i.scale[a]).partial_cmp(&(i.yerr[b] * i.scale[b])).unwrap()).unwrap_or(0);
-                    eprintln!("t={t0:.6} h={hh:.3e} err={err:.3e} worst y[{worst}] = {:.3e}", i.yerr[worst]);
-                }
             }
         }
-        let _ = ny;
-        // Leave data at the accepted state (eval at Y0 did that).
-        let _ = errors;
+        let _ = (ny, errors);
         Ok(())
+    }
+
+    /// Marks the stored derivative stale (after the state was changed from outside).
+    pub fn invalidate(&mut self) {
+        self.integrator.f0_valid = false;
     }
 
     /// One Kutta–Merson trial step of size h from (t0, y0, f0); leaves y1

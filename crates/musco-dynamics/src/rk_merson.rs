@@ -73,6 +73,8 @@ pub struct RkMerson {
     pub(crate) yt: Vec<f64>,
     pub(crate) yerr: Vec<f64>,
     pub(crate) scale: Vec<f64>,
+    /// whether f0 holds ẏ at (t, y0)
+    pub(crate) f0_valid: bool,
 }
 
 impl RkMerson {
@@ -80,7 +82,7 @@ impl RkMerson {
         settings.validate()?;
         let h = settings.initial_step.min(settings.max_step);
         Ok(RkMerson {
-            settings,
+            settings: settings.clone(),
             h,
             stats: RkMersonStats::default(),
             y0: vec![0.0; ny],
@@ -91,6 +93,7 @@ impl RkMerson {
             yt: vec![0.0; ny],
             yerr: vec![0.0; ny],
             scale: vec![0.0; ny],
+            f0_valid: false,
         })
     }
 
