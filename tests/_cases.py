@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 MODELS = Path(__file__).resolve().parents[1] / "models"
+DATA = Path(__file__).resolve().parent / "data"
 
 T_END = 1.0
 SAMPLE_RATE = 100.0  # Hz
@@ -48,6 +49,11 @@ def cases() -> list[Case]:
         Case("tug_of_war_millard", MODELS / "Tug_of_War" / "Tug_of_War_Millard.osim",
              sinusoids(["RightMuscle", "LeftMuscle"], 0.5, 0.4, f0=1.5, df=0.5, phase=np.pi)),
         Case("double_pendulum", MODELS / "DoublePendulum" / "double_pendulum.osim",
+             sinusoids(["Torq1", "Torq2"], 0.0, 2.0, f0=1.0, df=0.5, phase=1.0)),
+        # Locked and prescribed coordinates (q2 of the double pendulum).
+        Case("double_pendulum_locked", DATA / "double_pendulum_locked.osim",
+             sinusoids(["Torq1", "Torq2"], 0.0, 2.0, f0=1.0, df=0.5, phase=1.0)),
+        Case("double_pendulum_prescribed", DATA / "double_pendulum_prescribed.osim",
              sinusoids(["Torq1", "Torq2"], 0.0, 2.0, f0=1.0, df=0.5, phase=1.0)),
         Case("leg6dof9musc", MODELS / "Leg6Dof9Musc" / "leg6dof9musc.osim",
              sinusoids(["bifemlh_r", "bifemsh_r", "glut_max2_r", "psoas_r", "rect_fem_r", "vas_int_r",
