@@ -13,6 +13,15 @@ use std::sync::Arc;
 pyo3::create_exception!(_native, MuscoModelError, PyValueError, "Invalid or unsupported model file.");
 pyo3::create_exception!(_native, MuscoSimulationError, PyRuntimeError, "A simulation stopped early; .time and .states hold what was computed.");
 
+/// Runs `f`, turning a Rust panic (a musco bug) into a RuntimeError that
+/// names the operation, so that no panic reaches Python as PanicException.
+fn guarded<T>(what: &str, f: impl FnOnce() -> T) -> PyResult<T> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|e| {
+        let msg = e.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| e.downcast_ref::<String>().cloned()).unwrap_or_default();
+        PyRuntimeError::new_err(format!("internal error in musco {what} (please report it): {msg}"))
+    })
+}
+
 fn model_error(py: Python<'_>, e: &ModelError) -> PyErr {
     let err = MuscoModelError::new_err(e.to_string());
     let v = err.value(py);
@@ -47,7 +56,7 @@ impl NativeModel {
     /// file, component, field and line on bad input.
     #[staticmethod]
     fn from_osim(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        let r = py.detach(|| Model::from_osim_file(&path));
+        let r = py.detach(|| guarded("model import", || Model::from_osim_file(&path)))?;
         match r {
             Ok(m) => Ok(NativeModel { model: Arc::new(m) }),
             Err(e) => Err(model_error(py, &e)),
@@ -130,7 +139,7 @@ impl NativeModel {
         };
         opts.integrator.validate().map_err(PyValueError::new_err)?;
         let model = self.model.clone();
-        let r = py.detach(move || simulate(model, table, &opts));
+        let r = py.detach(move || guarded("simulate", || simulate(model, table, &opts)))?;
         let to_arrays = |traj: musco_dynamics::Trajectory| -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
             let n = traj.time.len();
             let ns = traj.names.len();
@@ -163,8 +172,10 @@ impl NativeModel {
         let m = self.model.muscle_index(muscle).ok_or_else(|| PyValueError::new_err(format!("no muscle named '{muscle}' in model '{}'", self.model.name)))?;
         let q = q.as_slice()?;
         check_q(&self.model, q)?;
-        let mut data = new_data(&self.model);
-        Ok(analysis::muscle_length(&self.model, &mut data, m, q))
+        guarded("muscle_length", || {
+            let mut data = new_data(&self.model);
+            analysis::muscle_length(&self.model, &mut data, m, q)
+        })
     }
 
     /// Moment arm of `muscle` about `coordinate` at `q`, as OpenSim's
@@ -177,8 +188,10 @@ impl NativeModel {
             .ok_or_else(|| PyValueError::new_err(format!("no coordinate named '{coordinate}' in model '{}'", self.model.name)))?;
         let q = q.as_slice()?;
         check_q(&self.model, q)?;
-        let mut data = new_data(&self.model);
-        Ok(analysis::moment_arm(&self.model, &mut data, m, c, q))
+        guarded("moment_arm", || {
+            let mut data = new_data(&self.model);
+            analysis::moment_arm(&self.model, &mut data, m, c, q)
+        })
     }
 }
 
