@@ -49,21 +49,33 @@ pub fn fwd_position(model: &Model, data: &mut Data) {
         let pF = pP + RP.mul_vec(joint.x_pf.p);
         // Rotations in order, tracking the rotated axes b_k (in F).
         let mut R = Mat33::IDENTITY;
+        let mut rotated = false;
         for k in 0..3 {
+            let ax = &joint.axes[k];
+            if ax.coord.is_none() && ax.function.is_zero_constant() {
+                // An unused axis: no rotation, no motion column.
+                continue;
+            }
             let (th, d1, d2, c) = axis_eval(model, j, k, &data.q);
             data.joint_d[j][k] = (d1, d2);
-            let a = joint.axes[k].axis;
-            let b = R.mul_vec(a);
+            let a = ax.axis;
+            let b = if rotated { R.mul_vec(a) } else { a };
             data.joint_b[j][k] = b;
             if let Some(c) = c {
                 data.hw[c] += b * d1;
             }
             if th != 0.0 {
-                R = R.mul_mat(&Mat33::from_axis_angle(a, th));
+                let Rk = Mat33::from_axis_angle(a, th);
+                R = if rotated { R.mul_mat(&Rk) } else { Rk };
+                rotated = true;
             }
         }
         let mut pFM = Vec3::ZERO;
         for k in 3..6 {
+            let ax = &joint.axes[k];
+            if ax.coord.is_none() && ax.function.is_zero_constant() {
+                continue;
+            }
             let (t, d1, d2, c) = axis_eval(model, j, k, &data.q);
             data.joint_d[j][k] = (d1, d2);
             let a = joint.axes[k].axis;
@@ -72,7 +84,7 @@ pub fn fwd_position(model: &Model, data: &mut Data) {
                 data.hv[c] += a * d1;
             }
         }
-        let RM = RF.mul_mat(&R);
+        let RM = if rotated { RF.mul_mat(&R) } else { RF };
         let pM = pF + RF.mul_vec(pFM);
         let RB = RM.mul_mat(&joint.x_cm.r.transpose());
         let pB = pM - RB.mul_vec(joint.x_cm.p);

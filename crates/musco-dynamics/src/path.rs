@@ -19,14 +19,10 @@ use musco_wrap as mw;
 /// Per-muscle path workspace (allocated once).
 #[derive(Clone, Debug)]
 pub struct PathData {
-    /// active input points for the wrapper
+    /// active input points for the wrapper (paths with wrap objects only)
     pub input: Vec<mw::PathPointInput>,
-    /// per active input point: location in its body [m]
-    pub loc_b: Vec<Vec3>,
-    /// per active input point: velocity relative to its body, body axes [m/s]
-    pub vel_b: Vec<Vec3>,
-    /// per active input point: ∂location/∂q in body axes and its coordinate (moving points)
-    pub dpdq_b: Vec<Option<(usize, Vec3)>>,
+    /// per active point: its motion relative to its body (moving points)
+    pub moving: Vec<Option<MovingState>>,
     pub specs: Vec<mw::PathWrapSpec>,
     pub poses: Vec<mw::Pose>,
     pub cache: mw::WrapCache,
@@ -34,6 +30,17 @@ pub struct PathData {
     pub dirs: Vec<mw::SegmentDirection>,
     pub vels: Vec<mw::Vec3>,
     pub forces: Vec<mw::Vec3>,
+}
+
+/// Motion of a MovingPathPoint relative to its body, body axes.
+#[derive(Clone, Copy, Debug)]
+pub struct MovingState {
+    /// coordinate driving the point
+    pub coord: usize,
+    /// velocity relative to the body [m/s]
+    pub vel_b: Vec3,
+    /// ∂location/∂q [m/rad or m/m]
+    pub dpdq_b: Vec3,
 }
 
 fn v3(v: Vec3) -> mw::Vec3 {
@@ -48,9 +55,7 @@ impl PathData {
         let n = path.points.len() + 2 * path.wraps.len();
         PathData {
             input: Vec::with_capacity(path.points.len()),
-            loc_b: Vec::with_capacity(path.points.len()),
-            vel_b: Vec::with_capacity(path.points.len()),
-            dpdq_b: Vec::with_capacity(path.points.len()),
+            moving: Vec::with_capacity(path.points.len()),
             specs: Vec::with_capacity(path.wraps.len()),
             poses: vec![mw::Pose::IDENTITY; path.wraps.len()],
             cache: mw::WrapCache::new(path.wraps.len()),
@@ -99,21 +104,19 @@ pub fn eval_path(model: &Model, data: &mut Data, m: usize) {
     let pd = &mut data.paths[m];
     let direct = path.wraps.is_empty();
     pd.input.clear();
-    pd.loc_b.clear();
-    pd.vel_b.clear();
-    pd.dpdq_b.clear();
+    pd.moving.clear();
     if direct {
         pd.out.points.clear();
     }
     for (i, pt) in path.points.iter().enumerate() {
-        let (loc_b, vel_b, dpdq) = match &pt.kind {
-            PathPointKind::Fixed => (pt.location_in_body, Vec3::ZERO, None),
+        let (loc_b, moving) = match &pt.kind {
+            PathPointKind::Fixed => (pt.location_in_body, None),
             PathPointKind::Conditional { coord, range } => {
                 let x = q[*coord];
                 if !(x >= range[0] - 1e-5 && x <= range[1] + 1e-5) {
                     continue;
                 }
-                (pt.location_in_body, Vec3::ZERO, None)
+                (pt.location_in_body, None)
             }
             PathPointKind::Moving { x, y, z } => {
                 let mut loc = Vec3::ZERO;
@@ -134,19 +137,19 @@ pub fn eval_path(model: &Model, data: &mut Data, m: usize) {
                         None => loc[k] = comp.function.value(0.0),
                     }
                 }
-                (pt.x_bf.apply(loc), pt.x_bf.r.mul_vec(vel), coord.map(|c| (c, pt.x_bf.r.mul_vec(dp))))
+                let ms = coord.map(|c| MovingState { coord: c, vel_b: pt.x_bf.r.mul_vec(vel), dpdq_b: pt.x_bf.r.mul_vec(dp) });
+                (pt.x_bf.apply(loc), ms)
             }
         };
         let R = data.body_r[pt.body];
         let pg = v3(data.body_p[pt.body] + R.mul_vec(loc_b));
+        let j = pd.moving.len();
         if direct {
-            let j = pd.input.len();
             pd.out.points.push(mw::PathPoint { kind: mw::PointKind::Path(j), position: pg, attachment: pg, body: pt.body });
+        } else {
+            pd.input.push(mw::PathPointInput { position: pg, body: pt.body, set_index: i });
         }
-        pd.input.push(mw::PathPointInput { position: pg, body: pt.body, set_index: i });
-        pd.loc_b.push(loc_b);
-        pd.vel_b.push(vel_b);
-        pd.dpdq_b.push(dpdq);
+        pd.moving.push(moving);
     }
     if !direct {
         for (k, w) in path.wraps.iter().enumerate() {
@@ -165,8 +168,8 @@ pub fn eval_path(model: &Model, data: &mut Data, m: usize) {
         let pp = pd.out.points[i];
         let mut v = data.body_v[pp.body].point_velocity(from3(pp.attachment));
         if let mw::PointKind::Path(j) = pp.kind {
-            if pd.dpdq_b[j].is_some() {
-                v += data.body_r[pp.body].mul_vec(pd.vel_b[j]);
+            if let Some(ms) = pd.moving[j] {
+                v += data.body_r[pp.body].mul_vec(ms.vel_b);
             }
         }
         pd.vels[i] = v.0;
@@ -220,9 +223,9 @@ pub fn apply_tension(data: &mut Data, m: usize, tension: f64) {
         let ft = from3(pd.dirs[i].unit) * tension;
         for (idx, sign) in [(i, 1.0), (i + 1, -1.0)] {
             if let mw::PointKind::Path(j) = pd.out.points[idx].kind {
-                if let Some((c, d_b)) = pd.dpdq_b[j] {
-                    let d_g = data.body_r[pd.out.points[idx].body].mul_vec(d_b);
-                    data.tau[c] += sign * d_g.dot(ft);
+                if let Some(ms) = pd.moving[j] {
+                    let d_g = data.body_r[pd.out.points[idx].body].mul_vec(ms.dpdq_b);
+                    data.tau[ms.coord] += sign * d_g.dot(ft);
                 }
             }
         }
