@@ -27,6 +27,8 @@ pub enum JointKind {
     Weld,
     Pin,
     Slider,
+    /// rotation about F's x, then about the rotated y (body-fixed X-Y)
+    Universal,
     Custom,
 }
 

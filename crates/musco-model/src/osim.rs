@@ -659,6 +659,7 @@ fn parse_joints(b: &mut Builder, js: Node) -> Result<JointsOut, ModelError> {
             "WeldJoint" => JointKind::Weld,
             "PinJoint" => JointKind::Pin,
             "SliderJoint" => JointKind::Slider,
+            "UniversalJoint" => JointKind::Universal,
             "CustomJoint" => JointKind::Custom,
             _ => return Err(ctx.unsupported(jn, "JointSet")),
         };
@@ -691,6 +692,15 @@ fn parse_joints(b: &mut Builder, js: Node) -> Result<JointsOut, ModelError> {
                 }
                 let a = if kind == JointKind::Pin { (0, Vec3::new(0.0, 0.0, 1.0)) } else { (3, Vec3::new(1.0, 0.0, 0.0)) };
                 (zero_axes(Some(a)), vec![0])
+            }
+            JointKind::Universal => {
+                if raw.len() != 2 {
+                    return Err(p.err(jn, "coordinates", format!("expected 2 coordinates, found {}", raw.len())));
+                }
+                let mut axes = zero_axes(Some((0, Vec3::new(1.0, 0.0, 0.0))));
+                axes[1] = TransformAxis { axis: Vec3::new(0.0, 1.0, 0.0), function: Function::Linear { slope: 1.0, intercept: 0.0 }, coord: Some(1) };
+                axes[2].axis = Vec3::new(0.0, 0.0, 1.0);
+                (axes, vec![0, 1])
             }
             JointKind::Custom => {
                 let st = p.get("SpatialTransform").ok_or_else(|| p.err(jn, "SpatialTransform", "missing"))?;
