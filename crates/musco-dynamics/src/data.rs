@@ -6,6 +6,18 @@ use crate::path::PathData;
 use crate::spatial::{Force, Inertia, Motion};
 use musco_model::{Mat33, Model, MuscleModel, Vec3};
 
+/// How the velocity-product acceleration of a function-based joint
+/// (OpenSim's CustomJoint) is computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum FunctionBasedBias {
+    /// As Simbody (and so OpenSim) computes it: matches OpenSim; differs
+    /// from the exact value when one coordinate drives several rotation axes.
+    #[default]
+    Simbody,
+    /// The exact time derivative of the joint's angular velocity.
+    Exact,
+}
+
 /// Per-run state and workspaces. Sizes: nb bodies (incl. ground), nj
 /// joints, nq coordinates (= speeds), na muscles, nc constraint rows.
 #[derive(Clone, Debug)]
@@ -106,6 +118,8 @@ pub struct Data {
     pub tmp: Vec<f64>,
     /// number of evaluations of the state derivative
     pub n_evaluations: u64,
+    /// velocity-product formula of function-based joints (default: Simbody's)
+    pub function_based_bias: FunctionBasedBias,
 }
 
 impl Data {
@@ -180,6 +194,7 @@ impl Data {
             locked_value,
             tmp: vec![0.0; nq],
             n_evaluations: 0,
+            function_based_bias: FunctionBasedBias::Simbody,
         }
     }
 }

@@ -10,7 +10,7 @@
 //! q̈ = 0 is Σₖ (f″ₖ q̇²)·bₖ + θ̇₂ (ω₁ × b₂) + θ̇₃ ((ω₁+ω₂) × b₃).
 #![allow(non_snake_case)]
 
-use crate::data::Data;
+use crate::data::{Data, FunctionBasedBias};
 use crate::spatial::Motion;
 use musco_model::{Function, Mat33, Model, Vec3};
 
@@ -116,9 +116,14 @@ pub fn fwd_velocity(model: &Model, data: &mut Data) {
 
         // Local (F-frame) angular and linear velocity-product terms.
         let mut alpha = Vec3::ZERO;
-        let mut wacc = Vec3::ZERO; // angular velocity of the partial rotation so far
+        let mut rates = [0.0; 3]; // θ̇ of the three rotation axes
         let mut vFM = Vec3::ZERO;
         let mut aFM = Vec3::ZERO;
+        // Angular velocity contributed by mobility 0, and by all mobilities
+        // except mobility 2 (Simbody's FunctionBased Ẇ, see below).
+        let mut w_mob0 = Vec3::ZERO;
+        let mut w_not_mob2 = Vec3::ZERO;
+        let n_mob = joint.coords.len();
         for k in 0..6 {
             let Some(lc) = joint.axes[k].coord else { continue };
             let c = joint.coords[lc];
@@ -127,12 +132,41 @@ pub fn fwd_velocity(model: &Model, data: &mut Data) {
             let rate = d1 * qd;
             if k < 3 {
                 let b = data.joint_b[j][k];
-                alpha += b * (d2 * qd * qd) + wacc.cross(b) * rate;
-                wacc += b * rate;
+                alpha += b * (d2 * qd * qd);
+                rates[k] = rate;
+                if lc == 0 {
+                    w_mob0 += b * rate;
+                }
+                if lc != 2 || n_mob <= 2 {
+                    w_not_mob2 += b * rate;
+                }
             } else {
                 let a = joint.axes[k].axis;
                 vFM += a * rate;
                 aFM += a * (d2 * qd * qd);
+            }
+        }
+        let b = &data.joint_b[j];
+        match data.function_based_bias {
+            // Simbody's MobilizedBody::FunctionBased (buildHdot) forms Ẇ from
+            // the angular velocity of mobility 0 (second axis) and of all
+            // mobilities but mobility 2 (third axis). That is exact when
+            // mobility k drives rotation axis k only; when one coordinate
+            // drives several rotation axes (e.g. Rajagopal's walker knee) it
+            // differs from the exact derivative. OpenSim's dynamics are these.
+            FunctionBasedBias::Simbody => {
+                if rates[1] != 0.0 {
+                    alpha += w_mob0.cross(b[1]) * rates[1];
+                }
+                if rates[2] != 0.0 {
+                    alpha += w_not_mob2.cross(b[2]) * rates[2];
+                }
+            }
+            // The exact derivative: each rotated axis turns with the
+            // rotations applied before it.
+            FunctionBasedBias::Exact => {
+                let w1 = b[0] * rates[0];
+                alpha += w1.cross(b[1]) * rates[1] + (w1 + b[1] * rates[1]).cross(b[2]) * rates[2];
             }
         }
         let RF = data.joint_rf[j];

@@ -26,7 +26,7 @@ pub mod rnea;
 pub mod spatial;
 pub mod state;
 
-pub use data::Data;
+pub use data::{Data, FunctionBasedBias};
 pub use forward::{forward_dynamics, fwd_kinematics, DynamicsError};
 pub use plant::{simulate, ControlTable, PartialSimulation, Plant, SimulateOptions, SimulationError, Trajectory};
 pub use rk_merson::{RkMerson, RkMersonSettings};

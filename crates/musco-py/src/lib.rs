@@ -167,6 +167,38 @@ impl NativeModel {
         }
     }
 
+    /// Time derivatives of the state vector `y` (in `state_names` order) at
+    /// time `t` with actuator controls `controls` (in `actuator_names` order).
+    fn state_derivatives<'py>(
+        &self,
+        py: Python<'py>,
+        t: f64,
+        y: PyReadonlyArray1<'py, f64>,
+        controls: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let model = &*self.model;
+        let layout = musco_dynamics::StateLayout::new(model);
+        let order = layout.opensim_order();
+        let y = y.as_slice()?;
+        let c = controls.as_slice()?;
+        if y.len() != layout.ny || c.len() != model.nu() {
+            return Err(PyValueError::new_err(format!("expected {} states and {} controls, got {} and {}", layout.ny, model.nu(), y.len(), c.len())));
+        }
+        let r = guarded("state_derivatives", || {
+            let mut data = new_data(model);
+            let mut yl = vec![0.0; layout.ny];
+            for (k, &i) in order.iter().enumerate() {
+                yl[i] = y[k];
+            }
+            layout.unpack(&yl, &mut data);
+            data.t = t;
+            data.controls.copy_from_slice(c);
+            let mut yd = vec![0.0; layout.ny];
+            layout.derivative(model, &mut data, &mut yd).map(|_| order.iter().map(|&i| yd[i]).collect::<Vec<f64>>())
+        })?;
+        r.map(|v| v.into_pyarray(py)).map_err(|e| MuscoSimulationError::new_err(e.to_string()))
+    }
+
     /// Path length [m] of `muscle` at coordinates `q` (model order).
     fn muscle_length(&self, muscle: &str, q: PyReadonlyArray1<'_, f64>) -> PyResult<f64> {
         let m = self.model.muscle_index(muscle).ok_or_else(|| PyValueError::new_err(format!("no muscle named '{muscle}' in model '{}'", self.model.name)))?;
