@@ -15,15 +15,30 @@
 //! slope; there the second derivative is exactly 0 (as in OpenSim). A NaN
 //! argument yields NaN.
 //!
-//! As in OpenSim, the Newton solve for `u` is seeded by an interpolating
-//! natural cubic spline of `u(x)` through 100 samples per segment (OpenSim
-//! fits it with `SimTK::SplineFitter`, smoothing 0) and runs at most 20
-//! clamped steps; if that fails (OpenSim throws) a bracketed
-//! Newton/bisection takes over. The Bézier polynomials are evaluated in
-//! Bernstein form (differences of control points for the derivatives), which
-//! is slightly more accurate than OpenSim's expanded power form: second
-//! derivatives close to a segment end can differ from OpenSim's by ~1e-9
-//! there (OpenSim's rounding). Evaluation never allocates.
+//! The solve for `u` is OpenSim's criterion, `|x(u) − x| <= 100·ε` (its
+//! `UTOL`), reached differently. OpenSim seeds a Newton iteration (at most 20
+//! steps, clamped to [0, 1]) from a cubic spline of `u(x)` through 100 samples
+//! per segment (a binary search per call) and stops anywhere within the
+//! tolerance. Here each segment is cut, once at construction, into cells
+//! uniform in `x` (O(1) lookup). Each cell holds the Taylor coefficients of
+//! the exact quintics `x(u)`, `y(u)` about a point `u_c` of the cell and the
+//! inverse series of `x(u)` about `u_c` to fifth order, which seeds `u`; one
+//! Halley step on the exact quintic (error cubic in the seed's) then lands on
+//! the root, and `y`, `y'/x'` (and `x''`, `y''`) are evaluated there from the
+//! cell's coefficients. The residual `x(u) − x` is evaluated every time and
+//! must pass OpenSim's tolerance; otherwise (never seen with the cells the
+//! construction chooses) OpenSim's Newton iteration takes over from that
+//! point, with a bracketed Newton/bisection as the last resort. The cell
+//! count per segment is refined at construction until, at 9 test points per
+//! cell, the solve lands within `1e-15` of `x`; so the result is the root to
+//! rounding, where OpenSim's (and musco's earlier) Newton stops may leave
+//! `|x(u) − x|` up to `100·ε` — a difference of up to `100·ε·|dy/dx|` in the
+//! value (and `100·ε·|d²y/dx²|` in the slope) between the two.
+//!
+//! Second derivatives close to a segment end can differ from OpenSim's by
+//! ~1e-9 there (OpenSim's expanded power form loses digits at the far end of
+//! the segment; the local expansions used here do not). Evaluation never
+//! allocates.
 
 /// `SimTK::Eps`.
 pub(crate) const EPS: f64 = f64::EPSILON;
@@ -36,9 +51,20 @@ pub(crate) const SIGNIFICANT_REAL: f64 = 2.009_718_347_115_232_2e-14;
 const U_TOL: f64 = EPS * 1e2;
 /// Newton iteration limit for the inversion (OpenSim's `MAXITER`).
 const U_MAX_ITER: usize = 20;
-/// Samples of `x(u)` per segment for the seed spline (OpenSim's
-/// `NUM_SAMPLE_PTS`).
+/// Samples of `x(u)` per segment on which OpenSim checks that a segment is
+/// strictly increasing in x (OpenSim's `NUM_SAMPLE_PTS`).
 const N_SAMPLES: usize = 100;
+/// Cells per segment: first try and upper bound of the refinement.
+const CELLS_MIN: usize = 4;
+const CELLS_MAX: usize = 1 << 10;
+/// Refinement targets at the test points: residual `|x(u) − x|` of the fast
+/// solve, and seed error in `u` (a margin for the Halley step between test
+/// points).
+const CELL_RESIDUAL_TOL: f64 = 1e-15;
+const CELL_SEED_TOL: f64 = 1e-5;
+/// `1.5·2^52`: adding it rounds a double in (−2^51, 2^51) to an integer held
+/// in the low bits of the sum.
+const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
 
 /// Value and first two derivatives of a curve at one point.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -48,18 +74,35 @@ pub struct CurvePoint {
     pub second_derivative: f64,
 }
 
+/// One cell of a segment: Taylor coefficients `x[j] = x^(j)(u_c)/j!`,
+/// `y[j] = y^(j)(u_c)/j!` of the segment's quintics about `u_c`, and the
+/// inverse series `u − u_c ≈ Σ q[k−1]·(x − x[0])^k`, `k = 1..5`.
+#[derive(Clone, Debug)]
+struct Cell {
+    x: [f64; 6],
+    y: [f64; 6],
+    q: [f64; 5],
+    /// The seed is `ds + Σ q[k−1]·(x − xs)^k`: the inverse series about the
+    /// point `(xs, u_c + ds)` (the cell's middle, in the end cells whose
+    /// expansions are about the segment's ends).
+    xs: f64,
+    ds: f64,
+    u_c: f64,
+}
+
 #[derive(Clone, Debug)]
 struct Segment {
     px: [f64; 6],
     py: [f64; 6],
-    /// Knots `x(u_k)`, `u_k = k/(N_SAMPLES − 1)`, strictly increasing, of the
-    /// natural cubic spline `u(x)` that seeds the inversion.
-    x_knots: Vec<f64>,
-    /// Second derivatives of that spline at the knots.
-    u_second: Vec<f64>,
+    /// Cells per unit of x, index of the last cell and offset of the first
+    /// cell in [`SmoothSegmentedFunction::cells`].
+    inv_h: f64,
+    last_cell: usize,
+    first_cell: usize,
 }
-/// Bernstein basis of degree `N-1` at `u` (N = 6, 5 or 4).
-#[inline]
+
+/// Bernstein basis of degree 5 at `u`.
+#[inline(always)]
 fn bernstein5(u: f64) -> [f64; 6] {
     let v = 1.0 - u;
     let (u2, v2) = (u * u, v * v);
@@ -74,14 +117,14 @@ fn bernstein5(u: f64) -> [f64; 6] {
     ]
 }
 
-#[inline]
+#[inline(always)]
 fn bezier_value(p: &[f64; 6], u: f64) -> f64 {
     let b = bernstein5(u);
     b[0] * p[0] + b[1] * p[1] + b[2] * p[2] + b[3] * p[3] + b[4] * p[4] + b[5] * p[5]
 }
 
 /// d/du of the quintic Bézier: `5 Σ (p[i+1] − p[i]) b4_i(u)`.
-#[inline]
+#[inline(always)]
 fn bezier_d1(p: &[f64; 6], u: f64) -> f64 {
     let v = 1.0 - u;
     let (u2, v2) = (u * u, v * v);
@@ -100,7 +143,7 @@ fn bezier_d1(p: &[f64; 6], u: f64) -> f64 {
 }
 
 /// d²/du² of the quintic Bézier: `20 Σ (p[i+2] − 2p[i+1] + p[i]) b3_i(u)`.
-#[inline]
+#[inline(always)]
 fn bezier_d2(p: &[f64; 6], u: f64) -> f64 {
     let v = 1.0 - u;
     let b = [v * v * v, 3.0 * u * v * v, 3.0 * u * u * v, u * u * u];
@@ -110,63 +153,219 @@ fn bezier_d2(p: &[f64; 6], u: f64) -> f64 {
         + b[3] * (p[5] - 2.0 * p[4] + p[3]))
 }
 
+/// Taylor coefficients `p^(j)(u)/j!`, `j = 0..5`, of a quintic Bézier:
+/// `C(5, j) Σ_i Δ^j p_i B_{i,5−j}(u)` with forward differences `Δ^j p`.
+fn taylor_coefficients(p: &[f64; 6], u: f64) -> [f64; 6] {
+    const BINOM: [[f64; 6]; 6] = [
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+        [1.0, 2.0, 1.0, 0.0, 0.0, 0.0],
+        [1.0, 3.0, 3.0, 1.0, 0.0, 0.0],
+        [1.0, 4.0, 6.0, 4.0, 1.0, 0.0],
+        [1.0, 5.0, 10.0, 10.0, 5.0, 1.0],
+    ];
+    let v = 1.0 - u;
+    let mut diff = *p;
+    let mut out = [0.0; 6];
+    for j in 0..6 {
+        let m = 5 - j;
+        let sum: f64 = (0..=m)
+            .map(|i| BINOM[m][i] * u.powi(i as i32) * v.powi((m - i) as i32) * diff[i])
+            .sum();
+        out[j] = BINOM[5][j] * sum;
+        for i in 0..m {
+            diff[i] = diff[i + 1] - diff[i];
+        }
+    }
+    out
+}
+
+/// Inverse series of `x(u_c + d) − x[0] = Σ x[j] d^j` to fifth order:
+/// `d = Σ q[k−1] Δ^k`.
+fn inverse_series(x: &[f64; 6]) -> [f64; 5] {
+    let x1 = x[1];
+    let (a2, a3, a4, a5) = (x[2] / x1, x[3] / x1, x[4] / x1, x[5] / x1);
+    let b = [
+        1.0,
+        -a2,
+        2.0 * a2 * a2 - a3,
+        -5.0 * a2 * a2 * a2 + 5.0 * a2 * a3 - a4,
+        14.0 * a2 * a2 * a2 * a2 - 21.0 * a2 * a2 * a3 + 6.0 * a2 * a4 + 3.0 * a3 * a3 - a5,
+    ];
+    let mut q = [0.0; 5];
+    let mut r = 1.0;
+    for k in 0..5 {
+        r /= x1;
+        q[k] = b[k] * r;
+    }
+    q
+}
+
+/// The root of `x(u) = x` in [0, 1] to rounding, for `px[0] <= x <= px[5]`
+/// and `x(u)` increasing (construction only).
+fn exact_u(px: &[f64; 6], x: f64, guess: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, 1.0);
+    let mut u = guess.clamp(0.0, 1.0);
+    let (mut best, mut best_f) = (u, f64::INFINITY);
+    for _ in 0..200 {
+        let f = bezier_value(px, u) - x;
+        if f.abs() < best_f {
+            (best, best_f) = (u, f.abs());
+        }
+        if f == 0.0 {
+            break;
+        }
+        if f > 0.0 {
+            hi = u;
+        } else {
+            lo = u;
+        }
+        let mut next = u - f / bezier_d1(px, u);
+        if !(next > lo && next < hi) {
+            next = 0.5 * (lo + hi);
+        }
+        if next == u || !(hi > lo) {
+            break;
+        }
+        u = next;
+    }
+    best
+}
+
+/// `Σ c[j] d^j` (Estrin's scheme: shorter dependency chains than Horner's).
+#[inline(always)]
+fn poly5(c: &[f64; 6], d: f64) -> f64 {
+    let d2 = d * d;
+    (c[0] + c[1] * d) + d2 * ((c[2] + c[3] * d) + d2 * (c[4] + c[5] * d))
+}
+/// d/dd of [`poly5`].
+#[inline(always)]
+fn poly5_d1(c: &[f64; 6], d: f64) -> f64 {
+    let d2 = d * d;
+    (c[1] + (2.0 * c[2]) * d) + d2 * (((3.0 * c[3]) + (4.0 * c[4]) * d) + d2 * (5.0 * c[5]))
+}
+/// d²/dd² of [`poly5`].
+#[inline(always)]
+fn poly5_d2(c: &[f64; 6], d: f64) -> f64 {
+    let d2 = d * d;
+    ((2.0 * c[2]) + (6.0 * c[3]) * d) + d2 * ((12.0 * c[4]) + (20.0 * c[5]) * d)
+}
+/// `Σ c[j] d^j` for `c[0] = 0`... with `c0` given separately.
+#[inline(always)]
+fn poly5_with(c0: f64, c: &[f64; 6], d: f64) -> f64 {
+    let d2 = d * d;
+    (c0 + c[1] * d) + d2 * ((c[2] + c[3] * d) + d2 * (c[4] + c[5] * d))
+}
+
+impl Cell {
+    /// Expansions about `u_c`, seed about `u_s`.
+    fn new(px: &[f64; 6], py: &[f64; 6], u_c: f64, u_s: f64) -> Cell {
+        let xs = taylor_coefficients(px, u_s);
+        Cell {
+            x: taylor_coefficients(px, u_c),
+            y: taylor_coefficients(py, u_c),
+            q: inverse_series(&xs),
+            xs: xs[0],
+            ds: u_s - u_c,
+            u_c,
+        }
+    }
+
+    /// Seed and Halley step: `(d, x(u_c + d) − x)` with `d ≈ u − u_c`.
+    #[inline(always)]
+    fn solve(&self, x: f64) -> (f64, f64) {
+        let q = &self.q;
+        let sx = x - self.xs;
+        let sx2 = sx * sx;
+        let d0 = self.ds + sx * ((q[0] + q[1] * sx) + sx2 * ((q[2] + q[3] * sx) + sx2 * q[4]));
+        let dx = x - self.x[0];
+        let c = &self.x;
+        // x(u_c + d) − x = (x[0] − x) + Σ_{j>=1} x[j] d^j.
+        let f = poly5_with(-dx, c, d0);
+        let df = poly5_d1(c, d0);
+        let d2f = poly5_d2(c, d0);
+        let d1 = d0 - (2.0 * f * df) / (2.0 * df * df - f * d2f);
+        // x at the expansion point (a segment end in the end cells): exact.
+        let d1 = if dx == 0.0 { 0.0 } else { d1 };
+        (d1, poly5_with(-dx, c, d1))
+    }
+}
+
 impl Segment {
-    fn new(px: [f64; 6], py: [f64; 6]) -> Result<Self, String> {
+    /// Checks the segment and appends its cells to `cells`.
+    fn new(px: [f64; 6], py: [f64; 6], cells: &mut Vec<Cell>) -> Result<Self, String> {
         let n = N_SAMPLES;
-        let x_knots: Vec<f64> = (0..n).map(|k| bezier_value(&px, knot_u(k))).collect();
-        if x_knots.windows(2).any(|w| !(w[1] > w[0])) {
-            return Err(format!(
-                "quintic Bezier segment with x control points {px:?} is not strictly increasing in x"
-            ));
+        let mut prev = bezier_value(&px, 0.0);
+        for k in 1..n {
+            let xk = bezier_value(&px, k as f64 / (n - 1) as f64);
+            if !(xk > prev) {
+                return Err(format!(
+                    "quintic Bezier segment with x control points {px:?} is not strictly \
+                     increasing in x"
+                ));
+            }
+            prev = xk;
         }
-        // Natural cubic spline through (x_k, u_k): solve the tridiagonal
-        // system for the knot second derivatives (zero at both ends).
-        let mut u_second = vec![0.0; n];
-        let mut c_prime = vec![0.0; n];
-        let mut d_prime = vec![0.0; n];
-        for i in 1..n - 1 {
-            let h0 = x_knots[i] - x_knots[i - 1];
-            let h1 = x_knots[i + 1] - x_knots[i];
-            let diag = 2.0 * (h0 + h1);
-            let rhs = 6.0 * ((knot_u(i + 1) - knot_u(i)) / h1 - (knot_u(i) - knot_u(i - 1)) / h0);
-            let denom = diag - h0 * c_prime[i - 1];
-            c_prime[i] = h1 / denom;
-            d_prime[i] = (rhs - h0 * d_prime[i - 1]) / denom;
+        let (xa, xb) = (px[0], px[5]);
+        let first_cell = cells.len();
+        let mut count = CELLS_MIN;
+        loop {
+            cells.truncate(first_cell);
+            let h = (xb - xa) / count as f64;
+            let mut ok = true;
+            let mut u = 0.0;
+            for k in 0..count {
+                // The seed is the inverse series about the cell's middle;
+                // the end cells are expanded about the segment's ends, so
+                // that y(X[0]) = Y[0] and y(X[5]) = Y[5] exactly (as with the
+                // Bernstein form at u = 0 and 1) and values near the ends
+                // keep their relative accuracy.
+                u = exact_u(&px, xa + (k as f64 + 0.5) * h, u);
+                let u_c = if k == 0 {
+                    0.0
+                } else if k + 1 == count {
+                    1.0
+                } else {
+                    u
+                };
+                let cell = Cell::new(&px, &py, u_c, u);
+                for i in 0..=8 {
+                    let x = if k + 1 == count && i == 8 {
+                        xb
+                    } else {
+                        xa + (k as f64 + i as f64 / 8.0) * h
+                    };
+                    let (d, r) = cell.solve(x);
+                    let q = &cell.q;
+                    let sx = x - cell.xs;
+                    let d0 = cell.ds
+                        + sx * (q[0] + sx * (q[1] + sx * (q[2] + sx * (q[3] + sx * q[4]))));
+                    let exact = exact_u(&px, x, u_c + d);
+                    ok &= r.abs() <= CELL_RESIDUAL_TOL
+                        && (u_c + d0 - exact).abs() <= CELL_SEED_TOL;
+                }
+                cells.push(cell);
+            }
+            if ok || count >= CELLS_MAX {
+                return Ok(Segment {
+                    px,
+                    py,
+                    inv_h: count as f64 / (xb - xa),
+                    last_cell: count - 1,
+                    first_cell,
+                });
+            }
+            count *= 2;
         }
-        for i in (1..n - 1).rev() {
-            u_second[i] = d_prime[i] - c_prime[i] * u_second[i + 1];
-        }
-        Ok(Segment {
-            px,
-            py,
-            x_knots,
-            u_second,
-        })
     }
 
-    /// The seed spline `u(x)`.
-    #[inline]
-    fn spline_u(&self, x: f64) -> f64 {
-        let xs = &self.x_knots;
-        // Interval j with xs[j] <= x <= xs[j+1].
-        let j = xs.partition_point(|&k| k <= x).clamp(1, xs.len() - 1) - 1;
-        let h = xs[j + 1] - xs[j];
-        let a = (xs[j + 1] - x) / h;
-        let b = (x - xs[j]) / h;
-        let (m0, m1) = (self.u_second[j], self.u_second[j + 1]);
-        a * knot_u(j)
-            + b * knot_u(j + 1)
-            + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0
-    }
-
-    /// Solves `x(u) = x` for `u ∈ [0, 1]`; `x` must lie within the segment.
-    ///
-    /// As OpenSim's `calcU`: spline seed clamped to [0, 1], then Newton steps
-    /// (clamped to [0, 1]) while `|x(u) − x| > 100ε`, at most 20. If that does
-    /// not converge (OpenSim throws) a bracketed Newton/bisection takes over.
-    #[inline]
-    fn solve_u(&self, x: f64) -> f64 {
-        let mut u = self.spline_u(x).clamp(0.0, 1.0);
+    /// OpenSim's `calcU` Newton iteration from `u` (clamped steps while
+    /// `|x(u) − x| > 100ε`, at most 20), then a bracketed Newton/bisection if
+    /// that fails (OpenSim throws).
+    #[cold]
+    #[inline(never)]
+    fn solve_u_slow(&self, x: f64, u: f64) -> f64 {
+        let mut u = if u.is_nan() { 0.5 } else { u.clamp(0.0, 1.0) };
         let mut f = bezier_value(&self.px, u) - x;
         let mut iter = 0;
         while f.abs() > U_TOL && iter < U_MAX_ITER {
@@ -180,14 +379,8 @@ impl Segment {
             iter += 1;
         }
         if f.abs() <= U_TOL {
-            u
-        } else {
-            self.solve_u_bracketed(x)
+            return u;
         }
-    }
-
-    #[cold]
-    fn solve_u_bracketed(&self, x: f64) -> f64 {
         let (mut lo, mut hi) = (0.0, 1.0);
         let mut u = 0.5;
         for _ in 0..200 {
@@ -211,17 +404,31 @@ impl Segment {
         }
         u
     }
-}
 
-#[inline]
-fn knot_u(k: usize) -> f64 {
-    k as f64 / (N_SAMPLES - 1) as f64
+    /// `(y, dy/dx, d²y/dx²)` at `u` from the Bernstein form (slow path).
+    #[cold]
+    #[inline(never)]
+    fn point_at_u(&self, u: f64) -> (f64, f64, f64) {
+        let dxdu = bezier_d1(&self.px, u);
+        let dydu = bezier_d1(&self.py, u);
+        let d2xdu2 = bezier_d2(&self.px, u);
+        let d2ydu2 = bezier_d2(&self.py, u);
+        (
+            bezier_value(&self.py, u),
+            dydu / dxdu,
+            (d2ydu2 * dxdu - dydu * d2xdu2) / (dxdu * dxdu * dxdu),
+        )
+    }
 }
 
 /// A smooth segmented function built once from its control points.
 #[derive(Clone, Debug)]
 pub struct SmoothSegmentedFunction {
     segments: Vec<Segment>,
+    /// Each segment starts where the previous one ends (in x).
+    contiguous: bool,
+    /// Cells of all segments.
+    cells: Vec<Cell>,
     x0: f64,
     x1: f64,
     y0: f64,
@@ -253,13 +460,18 @@ impl SmoothSegmentedFunction {
                 ctrl_y.len()
             ));
         }
+        let mut cells = Vec::new();
         let segments = ctrl_x
             .iter()
             .zip(ctrl_y)
-            .map(|(px, py)| Segment::new(*px, *py))
+            .map(|(px, py)| Segment::new(*px, *py, &mut cells))
             .collect::<Result<Vec<_>, _>>()?;
+        cells.shrink_to_fit();
+        let contiguous = segments.windows(2).all(|w| w[0].px[5] == w[1].px[0]);
         Ok(SmoothSegmentedFunction {
             segments,
+            contiguous,
+            cells,
             x0,
             x1,
             y0,
@@ -284,93 +496,102 @@ impl SmoothSegmentedFunction {
         (&self.segments[i].px, &self.segments[i].py)
     }
 
-    /// Locates the segment and its parameter `u` for an interior `x`
-    /// (`x0 <= x <= x1`); `None` if no segment holds `x`.
-    #[inline]
-    fn locate(&self, x: f64) -> Option<(&Segment, f64)> {
-        let seg = match self.segments.iter().find(|s| x >= s.px[0] && x < s.px[5]) {
-            Some(s) => s,
-            None => {
-                let last = self.segments.last()?;
-                if x == last.px[5] {
-                    last
-                } else {
-                    return None;
-                }
+    /// Number of evaluation cells of segment `i`.
+    pub fn cells(&self, i: usize) -> usize {
+        self.segments[i].last_cell + 1
+    }
+
+    /// The segment holding `x` (`x0 <= x <= x1`): the first segment `i` with
+    /// `X_i[0] <= x < X_i[5]`, or the last one when `x` is its end; `None`
+    /// if there is none (or `x` is NaN). For contiguous segments (each
+    /// starting where the previous ends, as the curve factories build them)
+    /// that is the number of later segments starting at or before `x`,
+    /// counted without branches.
+    #[inline(always)]
+    fn segment(&self, x: f64) -> Option<&Segment> {
+        if self.contiguous {
+            let first = &self.segments[0];
+            let last = &self.segments[self.segments.len() - 1];
+            if !(x >= first.px[0] && x <= last.px[5]) {
+                return None;
             }
+            let i: usize = self.segments[1..]
+                .iter()
+                .map(|s| (x >= s.px[0]) as usize)
+                .sum();
+            return Some(&self.segments[i]);
+        }
+        match self.segments.iter().find(|s| x >= s.px[0] && x < s.px[5]) {
+            Some(s) => Some(s),
+            None => match self.segments.last() {
+                Some(last) if x == last.px[5] => Some(last),
+                _ => None,
+            },
+        }
+    }
+
+    /// `(y, dy/dx, d²y/dx²)` at `x`; the second derivative is computed only
+    /// if `D2` (0 otherwise). The one evaluation path of [`Self::eval`],
+    /// [`Self::value`] and [`Self::value_and_derivative`], so they agree bit
+    /// for bit.
+    #[inline(always)]
+    fn point<const D2: bool>(&self, x: f64) -> (f64, f64, f64) {
+        if x < self.x0 {
+            return (self.y0 + self.dydx0 * (x - self.x0), self.dydx0, 0.0);
+        }
+        if x > self.x1 {
+            return (self.y1 + self.dydx1 * (x - self.x1), self.dydx1, 0.0);
+        }
+        let seg = match self.segment(x) {
+            Some(s) => s,
+            None => return (f64::NAN, f64::NAN, f64::NAN),
         };
-        Some((seg, seg.solve_u(x)))
+        // Cell index floor((x − X[0])·cells/width), by rounding t − 1/2 to an
+        // integer with the 1.5·2^52 trick (a tie picks either neighbour;
+        // both cover their common end).
+        let t = (x - seg.px[0]) * seg.inv_h - 0.5;
+        let k = (((t + ROUND_MAGIC).to_bits() as u32) as usize).min(seg.last_cell);
+        let cell = &self.cells[seg.first_cell + k];
+        let (d, r) = cell.solve(x);
+        if !(r.abs() <= U_TOL) {
+            return seg.point_at_u(seg.solve_u_slow(x, cell.u_c + d));
+        }
+        let (cx, cy) = (&cell.x, &cell.y);
+        let dxdu = poly5_d1(cx, d);
+        let dydu = poly5_d1(cy, d);
+        let d2 = if D2 {
+            let d2xdu2 = poly5_d2(cx, d);
+            let d2ydu2 = poly5_d2(cy, d);
+            (d2ydu2 * dxdu - dydu * d2xdu2) / (dxdu * dxdu * dxdu)
+        } else {
+            0.0
+        };
+        (poly5(cy, d), dydu / dxdu, d2)
     }
 
     /// Value, first and second derivative at `x`.
     #[inline]
     pub fn eval(&self, x: f64) -> CurvePoint {
-        if x < self.x0 {
-            return CurvePoint {
-                value: self.y0 + self.dydx0 * (x - self.x0),
-                first_derivative: self.dydx0,
-                second_derivative: 0.0,
-            };
-        }
-        if x > self.x1 {
-            return CurvePoint {
-                value: self.y1 + self.dydx1 * (x - self.x1),
-                first_derivative: self.dydx1,
-                second_derivative: 0.0,
-            };
-        }
-        match self.locate(x) {
-            Some((seg, u)) => {
-                let dxdu = bezier_d1(&seg.px, u);
-                let dydu = bezier_d1(&seg.py, u);
-                let d2xdu2 = bezier_d2(&seg.px, u);
-                let d2ydu2 = bezier_d2(&seg.py, u);
-                CurvePoint {
-                    value: bezier_value(&seg.py, u),
-                    first_derivative: dydu / dxdu,
-                    second_derivative: (d2ydu2 * dxdu - dydu * d2xdu2) / (dxdu * dxdu * dxdu),
-                }
-            }
-            None => CurvePoint {
-                value: f64::NAN,
-                first_derivative: f64::NAN,
-                second_derivative: f64::NAN,
-            },
+        let (value, first_derivative, second_derivative) = self.point::<true>(x);
+        CurvePoint {
+            value,
+            first_derivative,
+            second_derivative,
         }
     }
 
     /// Value at `x`.
     #[inline]
     pub fn value(&self, x: f64) -> f64 {
-        if x < self.x0 {
-            return self.y0 + self.dydx0 * (x - self.x0);
-        }
-        if x > self.x1 {
-            return self.y1 + self.dydx1 * (x - self.x1);
-        }
-        match self.locate(x) {
-            Some((seg, u)) => bezier_value(&seg.py, u),
-            None => f64::NAN,
-        }
+        self.point::<false>(x).0
     }
 
     /// Value and first derivative at `x` (OpenSim's
     /// `calcValueAndFirstDerivative`).
     #[inline]
     pub fn value_and_derivative(&self, x: f64) -> (f64, f64) {
-        if x < self.x0 {
-            return (self.y0 + self.dydx0 * (x - self.x0), self.dydx0);
-        }
-        if x > self.x1 {
-            return (self.y1 + self.dydx1 * (x - self.x1), self.dydx1);
-        }
-        match self.locate(x) {
-            Some((seg, u)) => (
-                bezier_value(&seg.py, u),
-                bezier_d1(&seg.py, u) / bezier_d1(&seg.px, u),
-            ),
-            None => (f64::NAN, f64::NAN),
-        }
+        let (v, d, _) = self.point::<false>(x);
+        (v, d)
     }
 
     /// Derivative of order 0, 1 or 2 at `x` (NaN for other orders).
