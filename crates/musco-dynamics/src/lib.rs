@@ -12,6 +12,7 @@
 //! every mutable quantity and workspace so that steps do not allocate.
 
 pub mod analysis;
+pub mod com;
 pub mod constraints;
 pub mod crba;
 pub mod data;

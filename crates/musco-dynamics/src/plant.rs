@@ -53,6 +53,19 @@ impl ControlTable {
         self.n
     }
 
+    /// Replaces the table by constant controls (no allocation when the
+    /// table already has a single row).
+    pub fn set_constant(&mut self, values: &[f64]) {
+        assert_eq!(values.len(), self.n, "controls: wrong number of values");
+        if self.times.len() != 1 {
+            self.times.clear();
+            self.times.push(0.0);
+            self.values.truncate(self.n);
+        }
+        self.values.copy_from_slice(values);
+        self.hint = 0;
+    }
+
     /// Writes the controls at time t into `out`.
     pub fn eval(&mut self, t: f64, out: &mut [f64]) {
         let nt = self.times.len();
@@ -137,6 +150,36 @@ impl Plant {
             data.fiber_length[m] = l;
         }
         Ok(())
+    }
+
+    /// Holds the controls (actuator order) constant from now on.
+    pub fn set_controls(&mut self, values: &[f64]) {
+        self.controls.set_constant(values);
+        self.integrator.f0_valid = false;
+    }
+
+    /// Current time [s].
+    pub fn time(&self) -> f64 {
+        self.data.t
+    }
+
+    /// Sets time and state vector y (in `layout` order); the derivative
+    /// is re-evaluated before the next step.
+    pub fn set_state(&mut self, t: f64, y: &[f64]) {
+        self.layout.unpack(y, &mut self.data);
+        self.data.t = t;
+        self.integrator.f0_valid = false;
+    }
+
+    /// Evaluates the dynamics at the current state so that every output in
+    /// `data` (tendon forces, path lengths, accelerations, ...) is current.
+    pub fn realize(&mut self) -> Result<(), SimulationError> {
+        let t = self.data.t;
+        self.controls.eval(t, &mut self.data.controls);
+        let mut yd = std::mem::take(&mut self.integrator.fa);
+        let r = self.layout.derivative(&self.model, &mut self.data, &mut yd);
+        self.integrator.fa = yd;
+        r.map_err(SimulationError::from)
     }
 
     /// State vector y in `layout` order.

@@ -194,3 +194,28 @@ fn double_pendulum_conserves_energy() {
     // The motion is not trivial.
     assert!((0..m.nq()).any(|i| (last[2 * i] - traj.states[2 * i]).abs() > 0.1));
 }
+
+#[test]
+fn center_of_mass_velocity_matches_finite_differences() {
+    use musco_dynamics::com::center_of_mass;
+    let mut rng = Lcg(17);
+    for rel in MODELS {
+        let m = model(rel);
+        let mut d = Data::new(&m);
+        random_state(&m, &mut d, &mut rng);
+        fwd_position(&m, &mut d);
+        fwd_velocity(&m, &mut d);
+        let (_, v) = center_of_mass(&m, &d);
+        let (q0, u0) = (d.q.clone(), d.u.clone());
+        let h = 1e-6;
+        let mut at = |s: f64, d: &mut Data| {
+            for i in 0..m.nq() {
+                d.q[i] = q0[i] + s * h * u0[i];
+            }
+            fwd_position(&m, d);
+            center_of_mass(&m, d).0
+        };
+        let vfd = (at(1.0, &mut d) - at(-1.0, &mut d)) * (0.5 / h);
+        assert!((vfd - v).norm() < 1e-7 * (1.0 + v.norm()), "{rel}: {v:?} vs {vfd:?}");
+    }
+}
