@@ -171,10 +171,13 @@ class Model:
         accuracy: float = 1e-6,
         report_interval: float = 0.01,
         t_start: float = 0.0,
+        initial: Mapping[str, float] | None = None,
     ) -> Result:
         """Forward simulation from the default pose with equilibrated muscles.
 
         ``controls``: a controls source (see :mod:`musco.controls`); ``None`` is all zero.
+        ``initial`` overrides the default state: ``{coordinate: value}`` [rad or m] and
+        ``{"<coordinate>/speed": speed}``; muscles are equilibrated at that state.
         Reports every state at ``t_start, t_start + report_interval, ..., t_end``.
         Raises :class:`musco.SimulationError` (with the partial result) if the
         integration fails.
@@ -189,7 +192,9 @@ class Model:
         names = self.state_names
         t0 = _time.perf_counter()
         try:
-            t, y = self._native.simulate(times, matrix, t_end, accuracy, report_interval, t_start)
+            q0, u0 = self._initial_state(initial)
+            t, y = self._native.simulate(times, matrix, t_end, accuracy, report_interval, t_start,
+                                         q0=q0, u0=u0)
         except native.SimulationError as e:
             partial = Result(
                 np.asarray(getattr(e, "time", np.zeros(0)), dtype=float),
@@ -200,6 +205,28 @@ class Model:
             raise SimulationError(f"{self.name}: {e}", partial) from e
         wall = _time.perf_counter() - t0
         return Result(np.asarray(t), np.asarray(y), names, model_name=self.name, wall_time=wall)
+
+    def _initial_state(self, initial: Mapping[str, float] | None) -> tuple[np.ndarray | None, np.ndarray | None]:
+        if not initial:
+            return None, None
+        names = self.coordinate_names
+        q = np.asarray(self._native.default_q(), dtype=float).copy()
+        u = np.zeros(len(names))
+        speeds_set = False
+        for key, value in initial.items():
+            v = float(value)
+            if not np.isfinite(v):
+                raise ValueError(f"initial state: value of '{key}' is not finite")
+            name, _, kind = key.partition("/")
+            if name not in names or kind not in ("", "value", "speed"):
+                raise ValueError(f"initial state: '{key}' is not '<coordinate>' or '<coordinate>/speed' "
+                                 f"of model '{self.name}'")
+            if kind == "speed":
+                u[names.index(name)] = v
+                speeds_set = True
+            else:
+                q[names.index(name)] = v
+        return q, (u if speeds_set else None)
 
     # ------------------------------------------------------------------ paths
     def q(self, q: None | Mapping[str, float] | Sequence[float] | np.ndarray = None) -> np.ndarray:

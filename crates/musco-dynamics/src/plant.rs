@@ -334,6 +334,10 @@ pub struct PartialSimulation {
 /// Options of a forward simulation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimulateOptions {
+    /// initial coordinate values (model order); None: the defaults
+    pub initial_q: Option<Vec<f64>>,
+    /// initial speeds (model order); None: the default speeds
+    pub initial_u: Option<Vec<f64>>,
     pub t_start: f64,
     pub t_end: f64,
     pub report_interval: f64,
@@ -355,6 +359,20 @@ pub fn simulate(model: Arc<Model>, controls: ControlTable, opts: &SimulateOption
         Err(e) => return Err(fail(e, Trajectory::default())),
     };
     plant.data.t = opts.t_start;
+    for (name, init, target) in [("initial_q", &opts.initial_q, &mut plant.data.q), ("initial_u", &opts.initial_u, &mut plant.data.u)] {
+        if let Some(v) = init {
+            if v.len() != target.len() || v.iter().any(|x| !x.is_finite()) {
+                return Err(fail(SimulationError::Settings(format!("{name}: expected {} finite values, got {}", target.len(), v.len())), Trajectory::default()));
+            }
+            target.copy_from_slice(v);
+        }
+    }
+    for (i, c) in model.coordinates.iter().enumerate() {
+        if c.locked {
+            plant.data.locked_value[i] = plant.data.q[i];
+            plant.data.u[i] = 0.0;
+        }
+    }
     let order = plant.layout.opensim_order();
     let all_names = plant.layout.names(&model);
     let mut traj = Trajectory { names: order.iter().map(|&i| all_names[i].clone()).collect(), ..Default::default() };

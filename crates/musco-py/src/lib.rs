@@ -104,7 +104,7 @@ impl NativeModel {
 
     /// Forward simulation from the default pose with equilibrated muscles.
     /// Returns (time, states) with states in `state_names` order.
-    #[pyo3(signature = (times, controls, t_end, accuracy, report_interval, t_start = 0.0, max_step = f64::INFINITY))]
+    #[pyo3(signature = (times, controls, t_end, accuracy, report_interval, t_start = 0.0, max_step = f64::INFINITY, q0 = None, u0 = None))]
     #[allow(clippy::too_many_arguments)]
     fn simulate<'py>(
         &self,
@@ -116,7 +116,17 @@ impl NativeModel {
         report_interval: f64,
         t_start: f64,
         max_step: f64,
+        q0: Option<PyReadonlyArray1<'py, f64>>,
+        u0: Option<PyReadonlyArray1<'py, f64>>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+        let initial_q = match q0 {
+            Some(a) => Some(a.as_slice()?.to_vec()),
+            None => None,
+        };
+        let initial_u = match u0 {
+            Some(a) => Some(a.as_slice()?.to_vec()),
+            None => None,
+        };
         let times = times.as_slice()?.to_vec();
         let c = controls.as_array();
         let nu = self.model.nu();
@@ -132,6 +142,8 @@ impl NativeModel {
         let values: Vec<f64> = c.iter().copied().collect();
         let table = ControlTable::new(times, values, nu).map_err(PyValueError::new_err)?;
         let opts = SimulateOptions {
+            initial_q,
+            initial_u,
             t_start,
             t_end,
             report_interval,
