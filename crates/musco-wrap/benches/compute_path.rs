@@ -3,7 +3,8 @@
 //! path) through `compute_path` and prints the time per path evaluation.
 //!
 //! `cargo bench -p musco-wrap` (plain std timing, no harness). Optional
-//! argument: a data-set tag (`arm26` default, `rajagopal`, `synthetic`).
+//! arguments: a data-set tag (`arm26` default, `rajagopal`, `synthetic`)
+//! and a path name to time alone.
 
 use std::collections::HashMap;
 use std::hint::black_box;
@@ -50,7 +51,9 @@ fn load(tag: &str) -> (Vec<Muscle>, Vec<Eval>) {
 }
 
 fn main() {
-    let tag = std::env::args().skip(1).find(|a| !a.starts_with('-')).unwrap_or_else(|| "arm26".into());
+    let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
+    let tag = args.first().cloned().unwrap_or_else(|| "arm26".into());
+    let only = args.get(1).cloned();
     let (muscles, evals) = load(&tag);
     let nm = muscles.len();
     let mut out = WrappedPath::with_capacity(32, 4);
@@ -62,6 +65,9 @@ fn main() {
     let mut per_pose = 0.0;
     let mut checksum = 0.0;
     for (k, m) in muscles.iter().enumerate() {
+        if only.as_ref().is_some_and(|o| *o != m.name) {
+            continue;
+        }
         let mine: Vec<&Eval> = evals.iter().filter(|e| e.muscle == k).collect();
         let mut best = f64::INFINITY;
         for _ in 0..rounds {

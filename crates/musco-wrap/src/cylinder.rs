@@ -22,7 +22,7 @@ const DN: V3 = V3([0.0, 0.0, 1.0]);
 /// Returns (closest axis point, distance to axis, candidate a, candidate b).
 fn tangent_candidates(p: V3, radius: f64) -> (V3, f64, V3, V3) {
     let r_sq = radius * radius;
-    let (pa, _) = closest_point_on_line(p, P0, DN);
+    let (pa, _) = closest_point_on_z_line(p, P0);
     let (radial, dist_axis) = (p - pa).normalize_or_zero();
     let sin_theta = radius / dist_axis;
     let along = radius * sin_theta;
@@ -30,6 +30,59 @@ fn tangent_candidates(p: V3, radius: f64) -> (V3, f64, V3, V3) {
     let half_chord = (r_sq - along * along).sqrt();
     let side = DN.cross(radial);
     (pa, dist_axis, foot + half_chord * side, foot - half_chord * side)
+}
+
+/// Cheap, conservative proof that the segment stays clear of the cylinder:
+/// its projection on the xy plane keeps a squared distance from the axis
+/// above `r_sq·(1 + 1e-6)` (and it is not within ~0.06° of the axis
+/// direction). Then
+/// * both end points are outside (OpenSim's squared point-to-axis distance
+///   is x² + y², computed to a few ulps), so not `InsideRadius`;
+/// * `IntersectLines(p1, p2, axis)` cannot report a hit: its two closest
+///   points are joined by a vector ⟂ z, of the length of the projected
+///   *line*'s distance from the axis, and when its segment parameter is in
+///   (0, 1) that equals the projected *segment*'s distance; away from
+///   parallel lines its rounding (conditioning ≤ ~1e3) is far below the
+///   1e-6 margin.
+///
+/// Returns false when unsure (which only costs the full computation).
+#[inline]
+fn segment_clear_of_axis(p1: V3, p2: V3, r_sq: f64) -> bool {
+    let (x1, y1) = (p1[0], p1[1]);
+    let far = 1e12 * r_sq;
+    if !(x1 * x1 + y1 * y1 < far && p2[0] * p2[0] + p2[1] * p2[1] < far) {
+        return false; // absurdly far (or NaN): not worth a rounding argument
+    }
+    let (dx, dy, dz) = (p2[0] - x1, p2[1] - y1, p2[2] - p1[2]);
+    let h2 = dx * dx + dy * dy;
+    let oblique = h2 > 1e-6 * (h2 + dz * dz);
+    if !oblique {
+        return false; // nearly parallel to the axis (or NaN)
+    }
+    let lim = r_sq * (1.0 + 1e-6);
+    let s = -(x1 * dx + y1 * dy); // foot of the perpendicular, × h2
+    if s <= 0.0 {
+        x1 * x1 + y1 * y1 > lim
+    } else if s >= h2 {
+        p2[0] * p2[0] + p2[1] * p2[1] > lim
+    } else {
+        let c = x1 * dy - y1 * dx;
+        c * c > lim * h2
+    }
+}
+
+/// True if `wrap_line` certainly returns NoWrap (proof: neither end point is
+/// inside and the segment does not hit the axis segment, see
+/// [`segment_clear_of_axis`]; so an unconstrained cylinder gives NoWrap, and
+/// so does a constrained one with an end on the active side and both ends
+/// on the same side of the wrap axis). False when unsure.
+#[inline]
+pub(crate) fn quick_no_wrap(radius: f64, wrap_axis: usize, wrap_sign: i32, p1: V3, p2: V3) -> bool {
+    if !segment_clear_of_axis(p1, p2, radius * radius) {
+        return false;
+    }
+    let on = |v: V3| dsign(v[wrap_axis]) == wrap_sign;
+    wrap_sign == 0 || ((on(p1) || on(p2)) && dsign(p1[wrap_axis]) == dsign(p2[wrap_axis]))
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -46,8 +99,13 @@ pub(crate) fn wrap_line(
     let r_sq = radius * radius;
     let constrained = wrap_sign != 0;
     let mut out = LineWrap::no_wrap(WrapStatus::NoWrap);
+    let on = |v: V3| dsign(v[wrap_axis]) == wrap_sign;
 
-    if dist_sq_point_to_line(p1, P0, DN) < r_sq || dist_sq_point_to_line(p2, P0, DN) < r_sq {
+    if quick_no_wrap(radius, wrap_axis, wrap_sign, p1, p2) {
+        return out;
+    }
+
+    if dist_sq_point_to_z_line(p1, P0) < r_sq || dist_sq_point_to_z_line(p2, P0) < r_sq {
         out.status = WrapStatus::InsideRadius;
         return out;
     }
@@ -66,6 +124,16 @@ pub(crate) fn wrap_line(
         } else {
             return out;
         }
+    } else if on(p1) || on(p2) {
+        // (OpenSim decides this after computing the tangent candidates,
+        // which it does not use for it.)
+        if hits_axis_segment {
+            status = WrapStatus::MandatoryWrap;
+        } else if dsign(p1[wrap_axis]) != dsign(p2[wrap_axis]) && !on(near12) {
+            status = WrapStatus::Wrapped;
+        } else {
+            return out;
+        }
     }
 
     let (p11, p11_dist, r1a, r1b) = tangent_candidates(p1, radius);
@@ -76,24 +144,15 @@ pub(crate) fn wrap_line(
     let (mut r1, mut r2);
 
     if constrained {
-        let on = |v: V3| dsign(v[wrap_axis]) == wrap_sign;
-        if on(p1) || on(p2) {
-            if hits_axis_segment {
-                status = WrapStatus::MandatoryWrap;
-            } else if dsign(p1[wrap_axis]) != dsign(p2[wrap_axis]) && !on(near12) {
-                status = WrapStatus::Wrapped;
-            } else {
-                return out;
-            }
-        }
-
         let r1am = r1a - p11;
         let r1bm = r1b - p11;
         let r2am = r2a - p22;
         let r2bm = r2b - p22;
-        let alpha = (r1am.dot(r2bm) / (r1am.norm() * r2bm.norm())).acos();
-        let beta = (r1bm.dot(r2am) / (r1bm.norm() * r2am.norm())).acos();
-        let a_gt_b = alpha > beta;
+        // alpha = acos(cos_alpha), beta = acos(cos_beta); only alpha > beta
+        // is used.
+        let cos_alpha = r1am.dot(r2bm) / (r1am.norm() * r2bm.norm());
+        let cos_beta = r1bm.dot(r2am) / (r1bm.norm() * r2am.norm());
+        let a_gt_b = acos_gt(cos_alpha, cos_beta);
 
         // Which candidates lie on the active half decides the pairing
         // (r1a pairs with r2b, r1b with r2a) and whether the wrap goes around
@@ -160,7 +219,7 @@ pub(crate) fn wrap_line(
     // the ratio of the end points' axial distances).
     let t = p11_dist / (p11_dist + p22_dist);
     let mpt = p1 + t * (p2 - p1);
-    let (axispt, _) = closest_point_on_line(mpt, P0, DN);
+    let (axispt, _) = closest_point_on_z_line(mpt, P0);
     let l1 = (p1 - axispt).unit_or_zero();
     let l2 = (p2 - axispt).unit_or_zero();
     let plane_normal = l1.cross(l2).normalized().unit_or_zero();
@@ -227,8 +286,8 @@ fn spiral_path(
     let sense = if far_side_wrap { -1.0 } else { 1.0 };
     let mut iterations = 0u32;
     loop {
-        let (r1a, _) = closest_point_on_line(*r1, P0, DN);
-        let (r2a, _) = closest_point_on_line(*r2, P0, DN);
+        let (r1a, _) = closest_point_on_z_line(*r1, P0);
+        let (r2a, _) = closest_point_on_z_line(*r2, P0);
         let axial_dist = (r2a - r1a).dot(DN);
         let uu = *r1 - r1a;
         let vv = *r2 - r2a;
@@ -276,11 +335,10 @@ fn spiral_path(
 fn adjust_tangent_point(pt: V3, r1: &mut V3, w1: V3) -> bool {
     let pr = (*r1 - pt).unit_or_zero();
     let rw = (w1 - *r1).unit_or_zero();
-    let alpha = pr.dot(DN).acos();
-    let omega = rw.dot(DN).acos();
-    if (alpha - omega).abs() > TANGENCY_THRESHOLD {
-        let (p1a, _) = closest_point_on_line(pt, *r1, DN);
-        let (w1a, _) = closest_point_on_line(w1, *r1, DN);
+    // |acos(pr·ẑ) − acos(rw·ẑ)| > threshold (alpha, omega in OpenSim).
+    if acos_differ_by_more_than(pr.dot(DN), rw.dot(DN), TANGENCY_THRESHOLD) {
+        let (p1a, _) = closest_point_on_z_line(pt, *r1);
+        let (w1a, _) = closest_point_on_z_line(w1, *r1);
         let ll = intersect_lines(pt, w1, p1a, w1a);
         *r1 += 1.5 * (ll.p_int2 - *r1);
         true

@@ -13,7 +13,6 @@ use crate::{LineWrap, WrapMethod, WrapStatus};
 const MU_BLEND_MIN: f64 = 0.7073;
 /// MU_BLEND_MAX: above this, 100 % "Frans" technique.
 const MU_BLEND_MAX: f64 = 0.9;
-const NUM_FAN_SAMPLES: usize = 300;
 const SV_BOUNDARY_BLEND: f64 = 0.3;
 const ELLIPSOID_TINY: f64 = 0.000_000_01;
 
@@ -34,6 +33,9 @@ pub(crate) fn wrap_line(
 ) -> LineWrap {
     let mut out = LineWrap::no_wrap(WrapStatus::NoWrap);
     out.c1 = prev_c1;
+    if segment_clear_of_ellipsoid(dims, point1, point2) {
+        return out;
+    }
 
     let factor = 3.0 / (dims[0] + dims[1] + dims[2]);
     let p1 = point1 * factor;
@@ -134,16 +136,8 @@ pub(crate) fn wrap_line(
             if method == WrapMethod::Hybrid && mu[best] < MU_BLEND_MAX {
                 // Fan technique: average the unit vectors from chord samples
                 // to their closest surface points.
-                let mut v_sum = ZERO3;
                 t_sv[2] = r1 + 0.5 * r1r2;
-                for i in 1..NUM_FAN_SAMPLES - 1 {
-                    let tt = i as f64 / NUM_FAN_SAMPLES as f64;
-                    t_sv[0] = r1 + tt * r1r2;
-                    find_closest_point(dims, a, t_sv[0], &mut t_c1[0], -1);
-                    let v = (t_c1[0] - t_sv[0]).unit_or_zero();
-                    v_sum += v;
-                }
-                let v_sum = v_sum.unit_or_zero();
+                let v_sum = crate::fan::fan_sum(dims, a, r1, r1r2, t_c1[0]).unit_or_zero();
                 t_c1[0] = t_sv[2] + v_sum;
                 if mu[best] <= MU_BLEND_MIN {
                     find_closest_point(dims, a, t_c1[0], &mut c1, -1);
@@ -240,6 +234,42 @@ pub(crate) fn wrap_line(
     out.r1 = r1 / factor;
     out.r2 = r2 / factor;
     out
+}
+
+/// Cheap, conservative proof that OpenSim's `wrapLine` returns NoWrap
+/// (with nothing computed) for this segment, with a relative margin of 1e-3:
+/// * both end points beyond the same face of the bounding box
+///   |x_i| ≤ (1 + 1e-3)·a_i, or
+/// * the infinite line missing the bounding sphere of radius
+///   (1 + 1e-3)·max(a).
+///
+/// Either way both end points are outside (not `InsideRadius`), and the
+/// line–ellipsoid quadratic has no root with parameter in (0, 1) (first
+/// case: the roots lie in the slab, at a parameter distance ≥ 1e-3·a_i/|Δx_i|
+/// from the segment; second case: its discriminant is negative by a
+/// relative 1e-3). With the end points within 1e4·min(a) of the centre the
+/// rounding of OpenSim's computation (≲ √ε relative for the root of a nearly
+/// tangent line) is orders of magnitude below these margins. Returns false
+/// when unsure.
+#[inline]
+pub(crate) fn segment_clear_of_ellipsoid(dims: V3, p1: V3, p2: V3) -> bool {
+    let amin = dims[0].min(dims[1]).min(dims[2]);
+    let amax = dims[0].max(dims[1]).max(dims[2]);
+    let far = 1e8 * amin * amin;
+    if !(p1.norm_sqr() < far && p2.norm_sqr() < far && amin > 0.0) {
+        return false;
+    }
+    const M: f64 = 1.0 + 1e-3;
+    for i in 0..3 {
+        let lim = M * dims[i];
+        if (p1[i] > lim && p2[i] > lim) || (p1[i] < -lim && p2[i] < -lim) {
+            return true;
+        }
+    }
+    let d = p2 - p1;
+    let c = p1.cross(d);
+    let r = M * amax;
+    c.norm_sqr() > r * r * d.norm_sqr()
 }
 
 /// `calcTangentPoint`: damped Gauss-Newton (Levenberg-Marquardt style)

@@ -180,6 +180,7 @@
 
 mod cylinder;
 mod ellipsoid;
+mod fan;
 mod path;
 mod sphere;
 mod vec3;
@@ -399,6 +400,26 @@ pub(crate) struct LineWrap {
 impl LineWrap {
     pub(crate) fn no_wrap(status: WrapStatus) -> LineWrap {
         LineWrap { status, r1: NAN3, r2: NAN3, length: 0.0, c1: NAN3, flag: false }
+    }
+}
+
+/// Cheap test that [`wrap_segment`] certainly returns `NoWrap` (then its
+/// result is `SegmentWrap::no_wrap(previous)`); false when unsure. Spheres
+/// are cheap enough not to need one.
+#[inline]
+pub(crate) fn quick_no_wrap(surface: &WrapSurface, p1: Vec3, p2: Vec3) -> bool {
+    let (axis, sign) = surface.quadrant.axis_sign();
+    match surface.geometry {
+        WrapGeometry::Cylinder { radius, .. } => cylinder::quick_no_wrap(radius, axis, sign, V3(p1), V3(p2)),
+        WrapGeometry::Ellipsoid { dimensions } => ellipsoid::segment_clear_of_ellipsoid(V3(dimensions), V3(p1), V3(p2)),
+        WrapGeometry::Sphere { .. } => false,
+    }
+}
+
+impl SegmentWrap {
+    /// What [`wrap_segment`] returns for NoWrap (any surface).
+    pub(crate) fn no_wrap(previous: &PreviousWrap) -> SegmentWrap {
+        SegmentWrap { status: WrapStatus::NoWrap, r1: [f64::NAN; 3], r2: [f64::NAN; 3], length: 0.0, c1: previous.c1 }
     }
 }
 

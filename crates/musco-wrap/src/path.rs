@@ -5,7 +5,7 @@
 //! previous-wrap bookkeeping (`OpenSim/Simulation/Wrap/PathWrap.cpp`).
 
 use crate::vec3::{V3, EPS};
-use crate::{wrap_segment, Pose, PreviousWrap, Vec3, WrapMethod, WrapStatus, WrapSurface};
+use crate::{quick_no_wrap, wrap_segment, Pose, PreviousWrap, SegmentWrap, Vec3, WrapGeometry, WrapMethod, WrapStatus, WrapSurface};
 
 /// SimTK::SignificantReal = ε^(7/8) (threshold for coincident points in
 /// `produceForces`).
@@ -150,6 +150,60 @@ pub struct WrappedPath {
     /// Per PathWrap, per tangent point: current location (wrap frame) and
     /// OpenSim's cached ground location for this evaluation.
     tangent: Vec<[TangentState; 2]>,
+    /// Segment wraps computed during this evaluation (see [`Memo`]).
+    memo: Memo,
+}
+
+/// Exact memoisation of segment wraps within one `compute_path` call.
+///
+/// OpenSim's passes re-wrap the same segment over the same object many
+/// times (e.g. pass 2 retries the segments pass 1 tried, with unchanged end
+/// points when no other wrap moved them). `wrap_segment` is a pure
+/// function of (surface, method, p1, p2, single_wrap, previous c1) — and for
+/// cylinders and spheres `previous` only passes through to the result's
+/// `c1` — so a result is reused when the PathWrap and the bit patterns of
+/// p1, p2 (and, for ellipsoids, of the previous c1) are identical.
+/// Segments settled by the cheap NoWrap tests are not stored.
+#[derive(Clone, Debug, Default)]
+struct Memo {
+    entries: Vec<MemoEntry>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct MemoEntry {
+    wrap: usize,
+    key: [u64; 9],
+    result: SegmentWrap,
+}
+
+impl Memo {
+    fn wrap_segment(
+        &mut self,
+        wrap: usize,
+        spec: &PathWrapSpec,
+        p1: Vec3,
+        p2: Vec3,
+        single_wrap: bool,
+        previous: &PreviousWrap,
+    ) -> SegmentWrap {
+        if quick_no_wrap(&spec.surface, p1, p2) {
+            return SegmentWrap::no_wrap(previous);
+        }
+        let ellipsoid = matches!(spec.surface.geometry, WrapGeometry::Ellipsoid { .. });
+        let c1 = if ellipsoid { previous.c1 } else { [0.0; 3] };
+        let b = |x: f64| x.to_bits();
+        let key = [b(p1[0]), b(p1[1]), b(p1[2]), b(p2[0]), b(p2[1]), b(p2[2]), b(c1[0]), b(c1[1]), b(c1[2])];
+        if let Some(e) = self.entries.iter().find(|e| e.wrap == wrap && e.key == key) {
+            let mut r = e.result;
+            if !ellipsoid {
+                r.c1 = previous.c1;
+            }
+            return r;
+        }
+        let result = wrap_segment(&spec.surface, spec.method, p1, p2, single_wrap, previous, None);
+        self.entries.push(MemoEntry { wrap, key, result });
+        result
+    }
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -166,6 +220,7 @@ impl WrappedPath {
             length: 0.0,
             passes: 0,
             tangent: Vec::with_capacity(n_wraps),
+            memo: Memo { entries: Vec::with_capacity(16 * n_wraps) },
         }
     }
 
@@ -243,6 +298,7 @@ struct Work<'a> {
     points: &'a mut Vec<PathPoint>,
     wraps: &'a mut Vec<WrapOutcome>,
     tangent: &'a mut Vec<[TangentState; 2]>,
+    memo: &'a mut Memo,
 }
 
 impl Work<'_> {
@@ -326,12 +382,14 @@ pub fn compute_path(
     out.tangent.clear();
     out.tangent.resize(nw, [TangentState::default(); 2]);
     out.passes = 0;
+    out.memo.entries.clear();
     let mut work = Work {
         specs,
         poses,
         points: &mut out.points,
         wraps: &mut out.wraps,
         tangent: &mut out.tangent,
+        memo: &mut out.memo,
     };
     if nw > 0 {
         out.passes = apply_wrap_objects(points, set_len, cache, &mut work);
@@ -417,7 +475,7 @@ fn apply_wrap_objects(input: &[PathPointInput], set_len: usize, cache: &mut Wrap
                     let p1 = pose.to_local(work.fresh(pt1));
                     let p2 = pose.to_local(work.fresh(pt2));
                     let prev = cache.previous[w];
-                    let sw = wrap_segment(&spec.surface, spec.method, p1, p2, single_wrap, &prev, None);
+                    let sw = work.memo.wrap_segment(w, spec, p1, p2, single_wrap, &prev);
                     res = sw.status;
                     match sw.status {
                         WrapStatus::MandatoryWrap => {

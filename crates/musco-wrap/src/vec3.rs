@@ -194,14 +194,6 @@ pub(crate) fn equal_within_error(a: f64, b: f64) -> bool {
     (a - b).abs() <= ROUNDOFF_ERROR
 }
 
-/// `WrapMath::CalcDistanceSquaredPointToLine`.
-#[inline]
-pub(crate) fn dist_sq_point_to_line(point: V3, line_pt: V3, line: V3) -> f64 {
-    let p = line_pt - point;
-    let n = line.normalized();
-    (p - p.dot(n) * n).norm_sqr()
-}
-
 /// `WrapMath::GetClosestPointOnLineToPoint`: returns (closest point, t) with
 /// `t` the parameter along the (non-normalised) `line` vector.
 #[inline]
@@ -210,6 +202,65 @@ pub(crate) fn closest_point_on_line(pt: V3, line_pt: V3, line: V3) -> (V3, f64) 
     let (v2, mag2) = line.normalize_or_zero();
     let t = v1.dot(v2) * mag;
     (line_pt + t * v2, t / mag2)
+}
+
+/// `WrapMath::CalcDistanceSquaredPointToLine` (p = line_pt − point;
+/// |p − (p·n̂)n̂|²) for a line along +z (`line` = (0, 0, 1)):
+/// the same operations, minus normalising (0, 0, 1), which is exact.
+#[inline]
+pub(crate) fn dist_sq_point_to_z_line(point: V3, line_pt: V3) -> f64 {
+    let p = line_pt - point;
+    let dot = p[0] * 0.0 + p[1] * 0.0 + p[2]; // p·(0, 0, 1)
+    (p - V3([0.0 * dot, 0.0 * dot, dot])).norm_sqr()
+}
+
+/// [`closest_point_on_line`] for a line along +z (`line` = (0, 0, 1)): the
+/// same operations, minus normalising (0, 0, 1) (exact: itself, norm 1).
+#[inline]
+pub(crate) fn closest_point_on_z_line(pt: V3, line_pt: V3) -> (V3, f64) {
+    let (v1, mag) = (pt - line_pt).normalize_or_zero();
+    let t = (v1[0] * 0.0 + v1[1] * 0.0 + v1[2]) * mag; // (v1·(0, 0, 1))·mag
+    (V3([line_pt[0] + t * 0.0, line_pt[1] + t * 0.0, line_pt[2] + t]), t)
+}
+
+/// `acos(x) > acos(y)`, decided without `acos` when |x − y| is clearly
+/// larger than the functions' rounding (acos is decreasing with slope
+/// magnitude ≥ 1 on [−1, 1]); NaN or out-of-range inputs go through `acos`.
+#[inline]
+pub(crate) fn acos_gt(x: f64, y: f64) -> bool {
+    if x.abs() <= 1.0 && y.abs() <= 1.0 {
+        if x < y - 1e-12 {
+            return true;
+        }
+        if x > y + 1e-12 {
+            return false;
+        }
+    }
+    x.acos() > y.acos()
+}
+
+/// `|acos(x) − acos(y)| > threshold`, decided without `acos` where a bound
+/// settles it: |x − y| ≤ |acos x − acos y| ≤ |x − y| / √(1 − m²) with
+/// m = max(|x|, |y|). Margins of 1e-12 (absolute) and 1e-9 (relative) cover
+/// the rounding of `acos` and of these bounds by many orders of magnitude;
+/// undecided, NaN or out-of-range cases are computed as OpenSim does.
+#[inline]
+pub(crate) fn acos_differ_by_more_than(x: f64, y: f64, threshold: f64) -> bool {
+    if x.abs() <= 1.0 && y.abs() <= 1.0 {
+        let d = (x - y).abs();
+        if d > threshold + 1e-12 {
+            return true;
+        }
+        let m = x.abs().max(y.abs());
+        let one_minus_m2 = 1.0 - m * m;
+        if one_minus_m2 > 1e-6 {
+            let t = threshold - 1e-12;
+            if d * d < t * t * one_minus_m2 * (1.0 - 1e-9) {
+                return false;
+            }
+        }
+    }
+    (x.acos() - y.acos()).abs() > threshold
 }
 
 /// Result of `WrapMath::IntersectLines`.
