@@ -285,13 +285,38 @@ fn spiral_path(
 ) -> f64 {
     let sense = if far_side_wrap { -1.0 } else { 1.0 };
     let mut iterations = 0u32;
+    // atan2 and the rotations are pure functions of their f64 inputs, and
+    // in long refinement runs those inputs repeat bit for bit (only the
+    // tangent points' z changes; θ and the helix fraction t stay put), so
+    // each is cached by the exact bit pattern of its input.
+    let mut atan2_cache: Option<([u64; 2], f64)> = None;
+    let mut rot_cache: [Option<(u64, M33)>; 2] = [None, None];
+    let mut rotation = |slot: usize, angle: f64| -> M33 {
+        match rot_cache[slot] {
+            Some((k, m)) if k == angle.to_bits() => m,
+            _ => {
+                let m = M33::rotation_about(angle, DN);
+                rot_cache[slot] = Some((angle.to_bits(), m));
+                m
+            }
+        }
+    };
     loop {
         let (r1a, _) = closest_point_on_z_line(*r1, P0);
         let (r2a, _) = closest_point_on_z_line(*r2, P0);
         let axial_dist = (r2a - r1a).dot(DN);
         let uu = *r1 - r1a;
         let vv = *r2 - r2a;
-        let mut theta = uu.cross(vv).dot(DN).atan2(uu.dot(vv));
+        let (ay, ax) = (uu.cross(vv).dot(DN), uu.dot(vv));
+        let key = [ay.to_bits(), ax.to_bits()];
+        let mut theta = match atan2_cache {
+            Some((k, v)) if k == key => v,
+            _ => {
+                let v = ay.atan2(ax);
+                atan2_cache = Some((key, v));
+                v
+            }
+        };
         if far_side_wrap {
             theta = 2.0 * std::f64::consts::PI - theta;
         }
@@ -299,20 +324,16 @@ fn spiral_path(
         let y = axial_dist;
         let wrap_len = (x * x + y * y).sqrt();
 
-        let spiral = |r1: V3, t: f64| -> V3 {
-            let rot = M33::rotation_about(sense * t * theta, DN);
-            rot.mul_vec(r1) + DN * (t * axial_dist)
-        };
-
         let n_seg = ((wrap_len / 0.002) as i64).max(1);
         // Tangency adjustment uses the second sample of the helix.
         if n_seg > 1 && iterations < MAX_ITERATIONS && !single_wrap {
             let t = 1.0 / n_seg as f64;
-            let w = spiral(*r1, t);
+            let w = rotation(0, sense * t * theta).mul_vec(*r1) + DN * (t * axial_dist);
             let adj1 = adjust_tangent_point(p1, r1, w);
             // Evaluated with the (possibly) updated r1, as OpenSim's lambda
             // captures r1 by reference.
-            let w2 = spiral(*r1, 1.0 - t);
+            let t2 = 1.0 - t;
+            let w2 = rotation(1, sense * t2 * theta).mul_vec(*r1) + DN * (t2 * axial_dist);
             let adj2 = adjust_tangent_point(p2, r2, w2);
             if adj1 || adj2 {
                 iterations += 1;
@@ -322,7 +343,9 @@ fn spiral_path(
         if let Some(buf) = display.as_deref_mut() {
             buf.clear();
             for i in 0..n_seg {
-                buf.push(spiral(*r1, i as f64 / n_seg as f64).0);
+                let t = i as f64 / n_seg as f64;
+                let w = M33::rotation_about(sense * t * theta, DN).mul_vec(*r1) + DN * (t * axial_dist);
+                buf.push(w.0);
             }
         }
         return wrap_len;
@@ -333,16 +356,28 @@ fn spiral_path(
 /// to the helix direction r1→w1, move r1 1.5× towards the intersection of
 /// pt→w1 with r1's generator line. Returns whether r1 moved.
 fn adjust_tangent_point(pt: V3, r1: &mut V3, w1: V3) -> bool {
-    let pr = (*r1 - pt).unit_or_zero();
-    let rw = (w1 - *r1).unit_or_zero();
+    let r = *r1;
+    // pr = unit(r1 − pt), rw = unit(w1 − r1) (`unit_or_zero`).
+    let d_pr = r - pt;
+    let m_pr = d_pr.norm();
+    let inv_pr = 1.0 / m_pr;
+    let pr = if m_pr >= EPS { d_pr * inv_pr } else { ZERO3 };
+    let d_rw = w1 - r;
+    let m_rw = d_rw.norm();
+    let rw = if m_rw >= EPS { d_rw * (1.0 / m_rw) } else { ZERO3 };
     // |acos(pr·ẑ) − acos(rw·ẑ)| > threshold (alpha, omega in OpenSim).
-    if acos_differ_by_more_than(pr.dot(DN), rw.dot(DN), TANGENCY_THRESHOLD) {
-        let (p1a, _) = closest_point_on_z_line(pt, *r1);
-        let (w1a, _) = closest_point_on_z_line(w1, *r1);
-        let ll = intersect_lines(pt, w1, p1a, w1a);
-        *r1 += 1.5 * (ll.p_int2 - *r1);
-        true
-    } else {
-        false
+    if !acos_differ_by_more_than(pr.dot(DN), rw.dot(DN), TANGENCY_THRESHOLD) {
+        return false;
     }
+    // p1a = closest_point_on_z_line(pt, r1) and w1a =
+    // closest_point_on_z_line(w1, r1), reusing the norms above: |pt − r1|
+    // is bit-identical to |r1 − pt|, and w1 − r1 is d_rw itself.
+    let v1 = if m_pr >= EPS { (pt - r) * inv_pr } else { ZERO3 };
+    let tp = (v1[0] * 0.0 + v1[1] * 0.0 + v1[2]) * m_pr;
+    let p1a = V3([r[0] + tp * 0.0, r[1] + tp * 0.0, r[2] + tp]);
+    let tw = (rw[0] * 0.0 + rw[1] * 0.0 + rw[2]) * m_rw;
+    let w1a = V3([r[0] + tw * 0.0, r[1] + tw * 0.0, r[2] + tw]);
+    let p_int2 = intersect_lines_second_point(pt, w1, p1a, w1a);
+    *r1 += 1.5 * (p_int2 - *r1);
+    true
 }

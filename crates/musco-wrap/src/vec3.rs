@@ -294,6 +294,21 @@ pub(crate) fn intersect_lines(p1: V3, p2: V3, p3: V3, p4: V3) -> LineLine {
     LineLine { p_int1, s: s / mag1, p_int2, t: t / mag2, ok: true }
 }
 
+/// The `p_int2` output of [`intersect_lines`] alone (same operations).
+#[inline]
+pub(crate) fn intersect_lines_second_point(p1: V3, p2: V3, p3: V3, p4: V3) -> V3 {
+    let (vec1, _) = (p2 - p1).normalize_or_zero();
+    let (vec2, _) = (p4 - p3).normalize_or_zero();
+    let cp = vec1.cross(vec2);
+    let denom = cp.norm_sqr();
+    if equal_within_error(denom, 0.0) {
+        return NAN3;
+    }
+    let d = p3 - p1;
+    let t = M33([d.0, vec1.0, cp.0]).det() / denom;
+    p3 + t * vec2
+}
+
 /// `WrapMath::IntersectLineSegPlane`: plane `n·x + d = 0`.
 pub(crate) fn intersect_line_seg_plane(pt1: V3, pt2: V3, plane: V3, d: f64) -> Option<V3> {
     let vec = pt2 - pt1;
