@@ -71,7 +71,7 @@ fn main() {
     }
     let m = model("Arm26/arm26.osim");
     let ctrl: Vec<f64> = m.actuators.iter().map(|a| if m.actuator_name(*a).starts_with("TRI") { 0.1 } else { 1.0 }).collect();
-    let opts = SimulateOptions { initial_q: None, initial_u: None, t_start: 0.0, t_end: 1.0, report_interval: 0.01, integrator: RkMersonSettings { accuracy: 1e-6, ..Default::default() } };
+    let opts = SimulateOptions { platform: None, contact_loop_mode: Default::default(), initial_q: None, initial_u: None, t_start: 0.0, t_end: 1.0, report_interval: 0.01, integrator: RkMersonSettings { accuracy: 1e-6, ..Default::default() } };
     let t = best_of(5, || {
         simulate(m.clone(), ControlTable::constant(&ctrl), &opts).unwrap();
     });

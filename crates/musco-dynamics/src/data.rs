@@ -120,6 +120,26 @@ pub struct Data {
     pub n_evaluations: u64,
     /// velocity-product formula of function-based joints (default: Simbody's)
     pub function_based_bias: FunctionBasedBias,
+
+    // contact (filled by fwd_contact)
+    /// how each HuntCrossleyForce walks its contacts (default: each contact independently)
+    pub contact_loop_mode: musco_contact::ContactLoopMode,
+    /// support-surface (platform) translation [m], applied to geometry fixed to ground
+    pub platform_pos: Vec3,
+    /// support-surface velocity [m/s]
+    pub platform_vel: Vec3,
+    /// support-surface acceleration [m/s²] (reported; forces depend on position and velocity)
+    pub platform_acc: Vec3,
+    /// per contact geometry: total contact force on it when it is a sphere [N] (ng)
+    pub contact_force: Vec<Vec3>,
+    /// per contact geometry: total normal force [N] (ng)
+    pub contact_normal_force: Vec<f64>,
+    /// per contact geometry: normal-force-weighted contact point [m] (ng)
+    pub contact_point: Vec<Vec3>,
+    /// per contact force element: placement workspace
+    pub contact_placements: Vec<Vec<musco_contact::Placement>>,
+    /// per contact force element: sort workspace (HuntCrossleyForce only)
+    pub contact_scratch: Vec<Option<musco_contact::SetScratch>>,
 }
 
 impl Data {
@@ -195,6 +215,32 @@ impl Data {
             tmp: vec![0.0; nq],
             n_evaluations: 0,
             function_based_bias: FunctionBasedBias::Simbody,
+            contact_loop_mode: musco_contact::ContactLoopMode::Independent,
+            platform_pos: Vec3::ZERO,
+            platform_vel: Vec3::ZERO,
+            platform_acc: Vec3::ZERO,
+            contact_force: vec![Vec3::ZERO; model.contact_geometry.len()],
+            contact_normal_force: vec![0.0; model.contact_geometry.len()],
+            contact_point: vec![Vec3::ZERO; model.contact_geometry.len()],
+            contact_placements: model
+                .contact_forces
+                .iter()
+                .map(|c| match c {
+                    musco_model::ContactForceElement::HuntCrossley { geometry, .. } => {
+                        let p = musco_contact::Placement::sphere([0.0; 3], musco_contact::BodyMotion::GROUND);
+                        vec![p; geometry.len()]
+                    }
+                    _ => Vec::new(),
+                })
+                .collect(),
+            contact_scratch: model
+                .contact_forces
+                .iter()
+                .map(|c| match c {
+                    musco_model::ContactForceElement::HuntCrossley { set, .. } => Some(set.scratch()),
+                    _ => None,
+                })
+                .collect(),
         }
     }
 }

@@ -37,6 +37,7 @@ pub fn fwd_kinematics(model: &Model, data: &mut Data) {
 pub fn fwd_forces(model: &Model, data: &mut Data) {
     data.body_f.iter_mut().for_each(|f| *f = Force::ZERO);
     data.tau.iter_mut().for_each(|t| *t = 0.0);
+    crate::contact::fwd_contact(model, data);
     for (ai, a) in model.actuators.iter().enumerate() {
         let control = data.controls[ai];
         match *a {

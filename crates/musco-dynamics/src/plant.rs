@@ -119,6 +119,8 @@ pub struct Plant {
     pub layout: StateLayout,
     pub integrator: RkMerson,
     pub controls: ControlTable,
+    /// prescribed support-surface translation (None: fixed ground)
+    pub platform: Option<crate::platform::PlatformMotion>,
     y: Vec<f64>,
 }
 
@@ -133,7 +135,7 @@ impl Plant {
         let layout = StateLayout::new(&model);
         let integrator = RkMerson::new(settings, layout.ny).map_err(SimulationError::Settings)?;
         let y = vec![0.0; layout.ny];
-        Ok(Plant { model, data, layout, integrator, controls, y })
+        Ok(Plant { model, data, layout, integrator, controls, platform: None, y })
     }
 
     /// Satisfies the constraints, then puts every muscle in equilibrium
@@ -176,6 +178,10 @@ impl Plant {
     pub fn realize(&mut self) -> Result<(), SimulationError> {
         let t = self.data.t;
         self.controls.eval(t, &mut self.data.controls);
+        if let Some(p) = &self.platform {
+            let (x, v, a) = p.eval(t);
+            (self.data.platform_pos, self.data.platform_vel, self.data.platform_acc) = (x, v, a);
+        }
         let mut yd = std::mem::take(&mut self.integrator.fa);
         let r = self.layout.derivative(&self.model, &mut self.data, &mut yd);
         self.integrator.fa = yd;
@@ -197,6 +203,10 @@ impl Plant {
         self.layout.unpack(y, &mut self.data);
         self.data.t = t;
         self.controls.eval(t, &mut self.data.controls);
+        if let Some(p) = &self.platform {
+            let (x, v, a) = p.eval(t);
+            (self.data.platform_pos, self.data.platform_vel, self.data.platform_acc) = (x, v, a);
+        }
         let out: &mut Vec<f64> = match which {
             Which::Y0 => &mut integ.f0,
             Which::Yt => &mut integ.fa,
@@ -334,6 +344,10 @@ pub struct PartialSimulation {
 /// Options of a forward simulation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimulateOptions {
+    /// moving support surface (None: fixed)
+    pub platform: Option<crate::platform::PlatformMotion>,
+    /// contact loop of HuntCrossleyForce elements (default: independent contacts)
+    pub contact_loop_mode: musco_contact::ContactLoopMode,
     /// initial coordinate values (model order); None: the defaults
     pub initial_q: Option<Vec<f64>>,
     /// initial speeds (model order); None: the default speeds
@@ -359,6 +373,13 @@ pub fn simulate(model: Arc<Model>, controls: ControlTable, opts: &SimulateOption
         Err(e) => return Err(fail(e, Trajectory::default())),
     };
     plant.data.t = opts.t_start;
+    if let Some(p) = &opts.platform {
+        if let Err(m) = p.validate() {
+            return Err(fail(SimulationError::Settings(m), Trajectory::default()));
+        }
+    }
+    plant.platform = opts.platform.clone();
+    plant.data.contact_loop_mode = opts.contact_loop_mode;
     for (name, init, target) in [("initial_q", &opts.initial_q, &mut plant.data.q), ("initial_u", &opts.initial_u, &mut plant.data.u)] {
         if let Some(v) = init {
             if v.len() != target.len() || v.iter().any(|x| !x.is_finite()) {

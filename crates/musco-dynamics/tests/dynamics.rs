@@ -180,7 +180,7 @@ fn double_pendulum_conserves_energy() {
     let m = Arc::new(model("DoublePendulum/double_pendulum.osim"));
     let mut d = Data::new(&m);
     let e0 = energy(&m, &mut d);
-    let opts = SimulateOptions { initial_q: None, initial_u: None, t_start: 0.0, t_end: 2.0, report_interval: 0.5, integrator: RkMersonSettings { accuracy: 1e-9, ..Default::default() } };
+    let opts = SimulateOptions { platform: None, contact_loop_mode: Default::default(), initial_q: None, initial_u: None, t_start: 0.0, t_end: 2.0, report_interval: 0.5, integrator: RkMersonSettings { accuracy: 1e-9, ..Default::default() } };
     let traj = simulate(m.clone(), ControlTable::constant(&vec![0.0; m.nu()]), &opts).unwrap();
     let ny = traj.names.len();
     let last = &traj.states[(traj.time.len() - 1) * ny..];

@@ -230,6 +230,35 @@ pub enum Actuator {
     Coordinate(usize),
 }
 
+/// Shape of a contact geometry.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ContactShape {
+    /// `ContactSphere` with its radius [m]
+    Sphere { radius: f64 },
+    /// `ContactHalfSpace`: the solid x > 0 of its frame (outward normal −x)
+    HalfSpace,
+}
+
+/// A contact geometry fixed to a body.
+#[derive(Clone, Debug)]
+pub struct ContactGeometry {
+    pub name: String,
+    pub body: BodyIndex,
+    /// geometry frame in the body frame (socket frame ∘ location/orientation)
+    pub x_bg: Transform,
+    pub shape: ContactShape,
+}
+
+/// A contact force element.
+#[derive(Clone, Debug)]
+pub enum ContactForceElement {
+    /// OpenSim's HuntCrossleyForce over the geometries `geometry`
+    /// (indices into `Model::contact_geometry`, in the order of `set`)
+    HuntCrossley { name: String, geometry: Vec<usize>, set: musco_contact::HuntCrossleySet },
+    /// OpenSim's SmoothSphereHalfSpaceForce
+    SmoothSphereHalfSpace { name: String, sphere: usize, half_space: usize, contact: musco_contact::SmoothContact },
+}
+
 /// The immutable model. Build it once (`Model::from_osim_file`), then
 /// allocate per-run data from it.
 #[derive(Clone, Debug)]
@@ -252,6 +281,10 @@ pub struct Model {
     pub coordinate_actuators: Vec<CoordinateActuator>,
     /// all actuators in force-set order
     pub actuators: Vec<Actuator>,
+    /// contact geometry (ContactGeometrySet order)
+    pub contact_geometry: Vec<ContactGeometry>,
+    /// contact force elements (force-set order)
+    pub contact_forces: Vec<ContactForceElement>,
 }
 
 impl Model {

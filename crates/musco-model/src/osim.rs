@@ -253,9 +253,40 @@ pub fn from_osim_file(path: &Path) -> Result<Model, ModelError> {
     from_osim_str(&text, path)
 }
 
+/// OpenSim writes nested class names as tags (`<HuntCrossleyForce::ContactParameters>`),
+/// which XML parsers read as a broken namespace prefix. Replaces `::` inside
+/// tag names by `__` (same length, so line numbers are unchanged).
+fn sanitize_tag_names(text: &str) -> std::borrow::Cow<'_, str> {
+    if !text.contains("::") {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len());
+    let bytes = text.as_bytes();
+    let mut i = 0;
+    let mut in_name = false;
+    while i < bytes.len() {
+        let b = bytes[i];
+        if b == b'<' {
+            in_name = true;
+        } else if in_name && (b == b' ' || b == b'>' || b == b'/' && i > 0 && bytes[i - 1] != b'<' || b == b'\t' || b == b'\n' || b == b'\r') {
+            in_name = false;
+        }
+        if in_name && b == b':' && bytes.get(i + 1) == Some(&b':') {
+            out.push_str("__");
+            i += 2;
+            continue;
+        }
+        let ch_len = text[i..].chars().next().map(|c| c.len_utf8()).unwrap_or(1);
+        out.push_str(&text[i..i + ch_len]);
+        i += ch_len;
+    }
+    std::borrow::Cow::Owned(out)
+}
+
 /// Reads a model from the text of an `.osim` file; `path` names it in errors.
 pub fn from_osim_str(text: &str, path: &Path) -> Result<Model, ModelError> {
     let file = path.to_path_buf();
+    let text = &sanitize_tag_names(text);
     let doc = Document::parse(text).map_err(|e| ModelError::Xml { file: file.clone(), line: e.pos().row, message: e.to_string() })?;
     let ctx = Ctx::new(file, &doc, text);
     let root = doc.root_element();
@@ -318,7 +349,7 @@ fn build_model(ctx: &Ctx, mn: Node) -> Result<Model, ModelError> {
     b.frames.insert("/ground".into(), FrameRef { body: 0, x_bf: Transform::IDENTITY });
 
     // Sets that must be empty because musco does not simulate their contents yet.
-    for set in ["ControllerSet", "ContactGeometrySet", "ProbeSet", "ComponentSet"] {
+    for set in ["ControllerSet", "ProbeSet", "ComponentSet"] {
         if let Some(s) = mp.get(set) {
             if let Some(o) = set_objects(ctx, s)?.first() {
                 return Err(ctx.unsupported(*o, set));
@@ -365,12 +396,31 @@ fn build_model(ctx: &Ctx, mn: Node) -> Result<Model, ModelError> {
         }
     }
 
+    let mut contact_geometry = Vec::new();
+    if let Some(cg) = mp.get("ContactGeometrySet") {
+        for g in set_objects(ctx, cg)? {
+            contact_geometry.push(parse_contact_geometry(&b, g)?);
+        }
+    }
+    let mut contact_forces = Vec::new();
     let mut muscles = Vec::new();
     let mut coordinate_actuators = Vec::new();
     let mut actuators = Vec::new();
     if let Some(fs) = mp.get("ForceSet") {
         for f in set_objects(ctx, fs)? {
             match f.tag_name().name() {
+                "HuntCrossleyForce" | "SmoothSphereHalfSpaceForce" => {
+                    let c = if f.tag_name().name() == "HuntCrossleyForce" {
+                        parse_hunt_crossley(ctx, &contact_geometry, f)?
+                    } else {
+                        parse_smooth_contact(ctx, &contact_geometry, f)?
+                    };
+                    // A disabled force element is read (and validated) but not applied.
+                    let fp = Props::new(ctx, f);
+                    if fp.bool_or("appliesForce", true)? && !fp.bool_or("isDisabled", false)? {
+                        contact_forces.push(c);
+                    }
+                }
                 "Thelen2003Muscle" | "Millard2012EquilibriumMuscle" => {
                     let m = parse_muscle(&b, &coordinates, f)?;
                     actuators.push(Actuator::Muscle(muscles.len()));
@@ -399,6 +449,8 @@ fn build_model(ctx: &Ctx, mn: Node) -> Result<Model, ModelError> {
         muscles,
         coordinate_actuators,
         actuators,
+        contact_geometry,
+        contact_forces,
     };
     Ok(model)
 }
@@ -929,6 +981,152 @@ fn parse_constraint(b: &Builder, coords: &[Coordinate], cn: Node) -> Result<Opti
     let function = function_property(ctx, cn, "coupled_coordinates_function", &p.ctype, &p.name)?
         .ok_or_else(|| p.err(cn, "coupled_coordinates_function", "missing"))?;
     Ok(Some(CoordinateCoupler { name: p.name.clone(), independent, dependent, function, scale: p.f64_or("scale_factor", 1.0)? }))
+}
+
+fn parse_contact_geometry(b: &Builder, g: Node) -> Result<ContactGeometry, ModelError> {
+    let ctx = b.ctx;
+    let p = Props::new(ctx, g);
+    let shape = match g.tag_name().name() {
+        "ContactSphere" => {
+            p.only(&["socket_frame", "location", "orientation", "radius"])?;
+            let radius = p.f64_req("radius")?;
+            if !(radius > 0.0 && radius.is_finite()) {
+                return Err(p.err(p.get("radius").unwrap_or(g), "radius", format!("must be positive, found {radius}")));
+            }
+            ContactShape::Sphere { radius }
+        }
+        "ContactHalfSpace" => {
+            p.only(&["socket_frame", "location", "orientation"])?;
+            ContactShape::HalfSpace
+        }
+        _ => return Err(ctx.unsupported(g, "ContactGeometrySet")),
+    };
+    let s = p.str_or("socket_frame", "");
+    let path = resolve_path("/", s.trim());
+    let fr = b.frame(&path, 0).ok_or_else(|| p.err(g, "socket_frame", format!("cannot find frame '{s}'")))?;
+    let loc = p.vec3_or("location", Vec3::ZERO)?;
+    let ori = p.vec3_or("orientation", Vec3::ZERO)?;
+    let x_fg = Transform::new(Mat33::from_body_fixed_xyz(ori), loc);
+    Ok(ContactGeometry { name: p.name.clone(), body: fr.body, x_bg: fr.x_bf.compose(&x_fg), shape })
+}
+
+fn find_geometry(geoms: &[ContactGeometry], name: &str) -> Option<usize> {
+    let short = name.trim().trim_start_matches("./contactgeometryset/").trim_start_matches("/contactgeometryset/");
+    geoms.iter().position(|g| g.name == short)
+}
+
+fn parse_hunt_crossley(ctx: &Ctx, geoms: &[ContactGeometry], f: Node) -> Result<ContactForceElement, ModelError> {
+    use musco_contact::{HuntCrossleyMaterial, HuntCrossleySet, SetSurface, SurfaceShape};
+    let p = Props::new(ctx, f);
+    p.only(&["appliesForce", "isDisabled", "contact_parameters", "HuntCrossleyForce__ContactParametersSet", "transition_velocity"])?;
+    let mut geometry = Vec::new();
+    let mut surfaces = Vec::new();
+    let sets: Vec<Node> = elements(f)
+        .filter(|c| c.tag_name().name() == "HuntCrossleyForce__ContactParametersSet" || c.tag_name().name() == "contact_parameters")
+        .flat_map(|c| {
+            // `<contact_parameters>` may wrap the set.
+            if c.tag_name().name() == "contact_parameters" {
+                elements(c).collect::<Vec<_>>()
+            } else {
+                vec![c]
+            }
+        })
+        .collect();
+    for set in sets {
+        for cp in set_objects(ctx, set)? {
+            if cp.tag_name().name() != "HuntCrossleyForce__ContactParameters" {
+                return Err(ctx.unsupported(cp, &format!("HuntCrossleyForce '{}'", p.name)));
+            }
+            let q = Props::new(ctx, cp);
+            let field = |n: &str| format!("contact_parameters.{n}");
+            for c in elements(cp) {
+                let t = c.tag_name().name();
+                if !["geometry", "stiffness", "dissipation", "static_friction", "dynamic_friction", "viscous_friction"].contains(&t) && !COSMETIC.contains(&t) {
+                    return Err(p.err(c, &field(t), "unknown property of ContactParameters"));
+                }
+            }
+            let material = HuntCrossleyMaterial {
+                stiffness: q.f64_or("stiffness", 0.0)?,
+                dissipation: q.f64_or("dissipation", 0.0)?,
+                static_friction: q.f64_or("static_friction", 0.0)?,
+                dynamic_friction: q.f64_or("dynamic_friction", 0.0)?,
+                viscous_friction: q.f64_or("viscous_friction", 0.0)?,
+            };
+            for gname in q.str_or("geometry", "").split_whitespace() {
+                let gi = find_geometry(geoms, gname).ok_or_else(|| p.err(cp, &field("geometry"), format!("no contact geometry named '{gname}'")))?;
+                let shape = match geoms[gi].shape {
+                    ContactShape::Sphere { radius } => SurfaceShape::Sphere { radius },
+                    ContactShape::HalfSpace => SurfaceShape::HalfSpace,
+                };
+                geometry.push(gi);
+                surfaces.push(SetSurface { shape, material });
+            }
+        }
+    }
+    let vt = p.f64_or("transition_velocity", 0.01)?;
+    let set = HuntCrossleySet::new(&surfaces, vt).map_err(|m| {
+        // "surfaces[i].field: ..." → name the geometry.
+        let msg = match m.strip_prefix("surfaces[").and_then(|r| r.split_once(']')) {
+            Some((i, rest)) => match i.parse::<usize>().ok().and_then(|i| geometry.get(i)) {
+                Some(&g) => format!("geometry '{}'{rest}", geoms[g].name),
+                None => m.clone(),
+            },
+            None => m.clone(),
+        };
+        p.err(f, "contact_parameters", msg)
+    })?;
+    Ok(ContactForceElement::HuntCrossley { name: p.name.clone(), geometry, set })
+}
+
+fn parse_smooth_contact(ctx: &Ctx, geoms: &[ContactGeometry], f: Node) -> Result<ContactForceElement, ModelError> {
+    use musco_contact::SmoothContactParams;
+    let p = Props::new(ctx, f);
+    p.only(&[
+        "appliesForce",
+        "isDisabled",
+        "socket_sphere",
+        "socket_half_space",
+        "stiffness",
+        "dissipation",
+        "static_friction",
+        "dynamic_friction",
+        "viscous_friction",
+        "transition_velocity",
+        "constant_contact_force",
+        "hertz_smoothing",
+        "hunt_crossley_smoothing",
+    ])?;
+    let geom = |field: &str, want_sphere: bool| -> Result<usize, ModelError> {
+        let s = p.str_or(field, "");
+        let gi = find_geometry(geoms, s.trim()).ok_or_else(|| p.err(p.get(field).unwrap_or(f), field, format!("no contact geometry '{s}'")))?;
+        let is_sphere = matches!(geoms[gi].shape, ContactShape::Sphere { .. });
+        if is_sphere != want_sphere {
+            return Err(p.err(p.get(field).unwrap_or(f), field, format!("'{s}' is not a {}", if want_sphere { "ContactSphere" } else { "ContactHalfSpace" })));
+        }
+        Ok(gi)
+    };
+    let sphere = geom("socket_sphere", true)?;
+    let half_space = geom("socket_half_space", false)?;
+    let ContactShape::Sphere { radius } = geoms[sphere].shape else { unreachable!("checked above") };
+    let d = SmoothContactParams::opensim_defaults(radius);
+    let params = SmoothContactParams {
+        radius,
+        stiffness: p.f64_or("stiffness", d.stiffness)?,
+        dissipation: p.f64_or("dissipation", d.dissipation)?,
+        static_friction: p.f64_or("static_friction", d.static_friction)?,
+        dynamic_friction: p.f64_or("dynamic_friction", d.dynamic_friction)?,
+        viscous_friction: p.f64_or("viscous_friction", d.viscous_friction)?,
+        transition_velocity: p.f64_or("transition_velocity", d.transition_velocity)?,
+        constant_contact_force: p.f64_or("constant_contact_force", d.constant_contact_force)?,
+        hertz_smoothing: p.f64_or("hertz_smoothing", d.hertz_smoothing)?,
+        hunt_crossley_smoothing: p.f64_or("hunt_crossley_smoothing", d.hunt_crossley_smoothing)?,
+    };
+    let contact = params.prepare().map_err(|m| p.err(f, field_of_msg(&m), m.clone()))?;
+    Ok(ContactForceElement::SmoothSphereHalfSpace { name: p.name.clone(), sphere, half_space, contact })
+}
+
+fn field_of_msg(msg: &str) -> &str {
+    msg.split(|c: char| c == ':' || c.is_whitespace()).next().unwrap_or("")
 }
 
 fn parse_coordinate_actuator(b: &Builder, f: Node) -> Result<CoordinateActuator, ModelError> {

@@ -104,7 +104,7 @@ impl NativeModel {
 
     /// Forward simulation from the default pose with equilibrated muscles.
     /// Returns (time, states) with states in `state_names` order.
-    #[pyo3(signature = (times, controls, t_end, accuracy, report_interval, t_start = 0.0, max_step = f64::INFINITY, q0 = None, u0 = None))]
+    #[pyo3(signature = (times, controls, t_end, accuracy, report_interval, t_start = 0.0, max_step = f64::INFINITY, q0 = None, u0 = None, contact_mode = "independent", platform = None))]
     #[allow(clippy::too_many_arguments)]
     fn simulate<'py>(
         &self,
@@ -118,7 +118,26 @@ impl NativeModel {
         max_step: f64,
         q0: Option<PyReadonlyArray1<'py, f64>>,
         u0: Option<PyReadonlyArray1<'py, f64>>,
+        contact_mode: &str,
+        platform: Option<(Vec<f64>, f64, f64, f64, f64)>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+        let contact_loop_mode = match contact_mode {
+            "independent" => musco_dynamics::ContactLoopMode::Independent,
+            "opensim" => musco_dynamics::ContactLoopMode::OpenSim,
+            m => return Err(PyValueError::new_err(format!("contact_mode must be 'independent' or 'opensim', got '{m}'"))),
+        };
+        let platform = match platform {
+            None => None,
+            Some((dir, distance, duration, peak_velocity, start)) => {
+                if dir.len() != 3 {
+                    return Err(PyValueError::new_err("platform direction must have 3 components"));
+                }
+                let direction = musco_model::Vec3::new(dir[0], dir[1], dir[2]);
+                let p = musco_dynamics::PlatformMotion::SmoothRamp { direction, distance, duration, peak_velocity, start };
+                p.validate().map_err(PyValueError::new_err)?;
+                Some(p)
+            }
+        };
         let initial_q = match q0 {
             Some(a) => Some(a.as_slice()?.to_vec()),
             None => None,
@@ -142,6 +161,8 @@ impl NativeModel {
         let values: Vec<f64> = c.iter().copied().collect();
         let table = ControlTable::new(times, values, nu).map_err(PyValueError::new_err)?;
         let opts = SimulateOptions {
+            platform,
+            contact_loop_mode,
             initial_q,
             initial_u,
             t_start,

@@ -1,0 +1,119 @@
+//! Foot–ground contact: OpenSim's HuntCrossleyForce and
+//! SmoothSphereHalfSpaceForce (force laws in `musco_contact`), on geometry
+//! fixed to bodies; half-spaces fixed to ground ride on the moving support
+//! surface (the platform), so friction acts on the foot's velocity relative
+//! to it. Also ground reaction force and centre of pressure per foot.
+
+use crate::data::Data;
+use crate::spatial::Force;
+use musco_contact as mc;
+use musco_model::{ContactForceElement, Model, Vec3};
+
+/// Pose of geometry `g` in ground and the motion of its body (with the
+/// platform offset and velocity for geometry fixed to ground).
+fn placement(model: &Model, data: &Data, g: usize) -> mc::Placement {
+    let geom = &model.contact_geometry[g];
+    let b = geom.body;
+    let r = data.body_r[b].mul_mat(&geom.x_bg.r);
+    let mut origin = data.body_p[b] + data.body_r[b].mul_vec(geom.x_bg.p);
+    let mut body_origin = data.body_p[b];
+    let mut v_origin = data.body_v[b].point_velocity(data.body_p[b]);
+    if b == 0 {
+        origin += data.platform_pos;
+        body_origin += data.platform_pos;
+        v_origin += data.platform_vel;
+    }
+    mc::Placement {
+        pose: mc::Pose { rotation: r.0, origin: origin.0 },
+        body: mc::BodyMotion { origin: body_origin.0, angular_velocity: data.body_v[b].w.0, origin_velocity: v_origin.0 },
+    }
+}
+
+/// Records and applies one contact's forces (sphere on `gs`, half-space on `gh`).
+fn apply(model: &Model, data: &mut Data, gs: usize, gh: usize, f: &mc::ContactForce) {
+    if f.status != mc::ContactStatus::Active {
+        return;
+    }
+    let fs = Vec3(f.force_on_sphere);
+    let p = Vec3(f.point);
+    let (bs, bh) = (model.contact_geometry[gs].body, model.contact_geometry[gh].body);
+    data.body_f[bs] = data.body_f[bs].add(&Force::at_point(p, fs));
+    data.body_f[bh] = data.body_f[bh].add(&Force::at_point(p, -fs));
+    data.contact_force[gs] += fs;
+    data.contact_normal_force[gs] += f.normal_force;
+    data.contact_point[gs] += p * f.normal_force;
+}
+
+/// Adds every contact force to `body_f` and fills the per-sphere results.
+/// Needs `fwd_position` and `fwd_velocity`.
+pub fn fwd_contact(model: &Model, data: &mut Data) {
+    if model.contact_forces.is_empty() {
+        return;
+    }
+    for g in 0..model.contact_geometry.len() {
+        data.contact_force[g] = Vec3::ZERO;
+        data.contact_normal_force[g] = 0.0;
+        data.contact_point[g] = Vec3::ZERO;
+    }
+    for (k, cf) in model.contact_forces.iter().enumerate() {
+        match cf {
+            ContactForceElement::HuntCrossley { geometry, set, .. } => {
+                let mut placements = std::mem::take(&mut data.contact_placements[k]);
+                for (slot, &g) in placements.iter_mut().zip(geometry.iter()) {
+                    *slot = placement(model, data, g);
+                }
+                let mut scratch = data.contact_scratch[k].take();
+                if let Some(sc) = scratch.as_mut() {
+                    let mode = data.contact_loop_mode;
+                    set.evaluate(mode, &placements, sc, |pair, f| apply(model, data, geometry[pair.sphere], geometry[pair.halfspace], f));
+                }
+                data.contact_scratch[k] = scratch;
+                data.contact_placements[k] = placements;
+            }
+            ContactForceElement::SmoothSphereHalfSpace { sphere, half_space, contact, .. } => {
+                let ph = placement(model, data, *half_space);
+                let ps = placement(model, data, *sphere);
+                let f = mc::calc_smooth_sphere_halfspace(contact, &ph, &ps);
+                apply(model, data, *sphere, *half_space, &f);
+            }
+        }
+    }
+    // Centre of pressure: normal-force-weighted mean of the contact points.
+    for g in 0..model.contact_geometry.len() {
+        let n = data.contact_normal_force[g];
+        if n > 0.0 {
+            data.contact_point[g] = data.contact_point[g] * (1.0 / n);
+        }
+    }
+}
+
+/// Side of a body from OpenSim's naming convention (`_r`, `_l` suffix).
+pub fn body_side(name: &str) -> Option<char> {
+    if name.ends_with("_r") {
+        Some('r')
+    } else if name.ends_with("_l") {
+        Some('l')
+    } else {
+        None
+    }
+}
+
+/// Ground reaction force [N] on the bodies of `side` ('r' or 'l') and its
+/// centre of pressure [m] (normal-force-weighted mean of the contact
+/// points; NaN without contact), from the last `fwd_contact`.
+pub fn ground_reaction(model: &Model, data: &Data, side: char) -> (Vec3, Vec3) {
+    let mut f = Vec3::ZERO;
+    let mut p = Vec3::ZERO;
+    let mut n = 0.0;
+    for (g, geom) in model.contact_geometry.iter().enumerate() {
+        if body_side(&model.bodies[geom.body].name) != Some(side) {
+            continue;
+        }
+        f += data.contact_force[g];
+        let ng = data.contact_normal_force[g];
+        p += data.contact_point[g] * ng;
+        n += ng;
+    }
+    let cop = if n > 0.0 { p * (1.0 / n) } else { Vec3::new(f64::NAN, f64::NAN, f64::NAN) };
+    (f, cop)
+}
