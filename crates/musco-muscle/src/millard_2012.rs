@@ -17,6 +17,9 @@
 //! * [`Millard2012::calc_dynamics`]: state derivatives and forces for one
 //!   `(excitation, activation, fiber_length, mtu_length, mtu_speed)`, without
 //!   allocating ([`Millard2012Output`]).
+//! * [`Millard2012::calc_derivatives`]: the same code without the outputs an
+//!   integrator does not need (stiffnesses, ...); its fields
+//!   ([`Millard2012Derivatives`]) are bit for bit those of `calc_dynamics`.
 //! * [`Millard2012::equilibrium`] / [`Millard2012::equilibrium_fiber_length`]:
 //!   OpenSim's `computeInitialFiberEquilibrium` (what `Model::equilibrateMuscles`
 //!   runs).
@@ -53,7 +56,9 @@
 //! * **Pennation** (`MuscleFixedWidthPennationModel`): constant height
 //!   `h`; `phi = asin(h/lce)` capped at `maximum_pennation_angle` (and at that
 //!   angle for `lce` at or below the pennation model's own minimum length);
-//!   `phi = 0` when `pennation_angle_at_optimal <= Eps`.
+//!   `phi = 0` when `pennation_angle_at_optimal <= Eps`. `sin`, `cos` as
+//!   OpenSim; `tan(phi)` (pennation angular velocity) as `sin/cos`, within an
+//!   ulp or two of OpenSim's.
 //! * **Activation**: clamped to `[minimum_activation, 1]` (`SimTK::clamp`,
 //!   NaN passes through). With `ignore_activation_dynamics` the activation is
 //!   the clamped *excitation*, and — an OpenSim quirk — the clamp then uses
@@ -85,7 +90,9 @@
 //!     OpenSim throw; here [`DynamicsStatus::VelocityNotConverged`] with NaN
 //!     velocity-level outputs. (OpenSim's random perturbation when the
 //!     Jacobian vanishes, impossible for `beta >= 0.001`, is not reproduced:
-//!     such a case is reported as not converged.)
+//!     such a case is reported as not converged.) The iterates are OpenSim's;
+//!     the force-velocity inversion of each iterate is warm-started from the
+//!     previous one (same root, see [`smooth_segmented_function`]).
 //! * **Equilibrium**: Newton on fibre length with step halving, tolerance
 //!   `max(1e-8·Fiso, 10·SignificantReal)`, 200 iterations, starting from a
 //!   tendon length of `1.01·l_ts`, fibre velocity taken as 0 (OpenSim 4.6's
@@ -259,6 +266,20 @@ pub struct Millard2012Output {
     pub fiber_state_clamped: bool,
 }
 
+/// What an integrator needs: [`Millard2012::calc_derivatives`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Millard2012Derivatives {
+    pub status: DynamicsStatus,
+    /// d(activation)/dt; 0 when activation dynamics are ignored (no state).
+    pub activation_dot: f64,
+    /// d(fiber_length)/dt; 0 with a rigid tendon (no state).
+    pub fiber_length_dot: f64,
+    /// Force along the path, N.
+    pub tendon_force: f64,
+    /// Fibre velocity, m/s.
+    pub fiber_velocity: f64,
+}
+
 /// Outcome of a successful [`Millard2012::equilibrium`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum EquilibriumStatus {
@@ -336,6 +357,9 @@ pub struct Millard2012 {
     /// Pennation model.
     height: f64,
     max_sin_pennation: f64,
+    /// cos and tan of `maximum_pennation_angle`.
+    max_cos_pennation: f64,
+    max_tan_pennation: f64,
     pen_min_fiber_length: f64,
     pen_min_fiber_length_along_tendon: f64,
     /// Muscle bounds.
@@ -577,6 +601,8 @@ impl Millard2012 {
             activation_min,
             height,
             max_sin_pennation,
+            max_cos_pennation: max_penn.cos(),
+            max_tan_pennation: max_penn.tan(),
             pen_min_fiber_length,
             pen_min_fiber_length_along_tendon,
             min_fiber_length: 0.0,
@@ -684,6 +710,33 @@ impl Millard2012 {
         }
     }
 
+    /// `(φ, sin φ, cos φ, tan φ)` with `φ` = [`Self::pennation_angle`] at
+    /// `lce`: OpenSim's `asin`, `sin`, `cos` (one `sincos`), and
+    /// `tan φ = sin φ / cos φ` (within an ulp or two of OpenSim's `tan(φ)`);
+    /// at the maximum angle the precomputed values of
+    /// `maximum_pennation_angle`.
+    #[inline(always)]
+    fn pennation(&self, lce: f64) -> (f64, f64, f64, f64) {
+        if self.params.pennation_angle_at_optimal > EPS {
+            if lce > self.pen_min_fiber_length {
+                let s = self.height / lce;
+                if s < self.max_sin_pennation {
+                    let phi = s.asin();
+                    let (sin_phi, cos_phi) = phi.sin_cos();
+                    return (phi, sin_phi, cos_phi, sin_phi / cos_phi);
+                }
+            }
+            (
+                self.params.maximum_pennation_angle,
+                self.max_sin_pennation,
+                self.max_cos_pennation,
+                self.max_tan_pennation,
+            )
+        } else {
+            (0.0, 0.0, 1.0, 0.0)
+        }
+    }
+
     /// Rigid-tendon fibre length from the path (`calcFiberLength`), before
     /// the muscle's clamp.
     #[inline]
@@ -758,8 +811,11 @@ impl Millard2012 {
         let mut fv = undamped_fv(a.max(0.01), fal.max(0.01), fpe, fse, cos_phi.max(0.01));
         let mut dlce_n = self.fv_inv.value(fv).clamp(-1.0, 1.0);
         let mut iter = 0;
+        // Successive iterates are close: warm-start the curve inversion.
+        let mut warm = None;
         while err.abs() > tol && iter < MAX_ITER {
-            let (fv_val, dfv) = self.fv.value_and_derivative(dlce_n);
+            let (fv_val, n, m) = self.fv.value_and_slope_warm(dlce_n, &mut warm);
+            let dfv = n / m;
             fv = fv_val;
             let fm = fiber_force(fiso, a, fal, fv, fpe, dlce_n, beta);
             err = fm * cos_phi - fse * fiso;
@@ -793,6 +849,43 @@ impl Millard2012 {
         mtu_length: f64,
         mtu_speed: f64,
     ) -> Millard2012Output {
+        self.dynamics::<true>(excitation, activation, fiber_length, mtu_length, mtu_speed)
+    }
+
+    /// What an integrator needs from [`Self::calc_dynamics`] (same arguments),
+    /// computed by the same code without the outputs it does not need
+    /// (stiffnesses, pennation angle, ...): the fields are bit for bit those
+    /// of [`Self::calc_dynamics`].
+    pub fn calc_derivatives(
+        &self,
+        excitation: f64,
+        activation: f64,
+        fiber_length: f64,
+        mtu_length: f64,
+        mtu_speed: f64,
+    ) -> Millard2012Derivatives {
+        let o = self.dynamics::<false>(excitation, activation, fiber_length, mtu_length, mtu_speed);
+        Millard2012Derivatives {
+            status: o.status,
+            activation_dot: o.activation_dot,
+            fiber_length_dot: o.fiber_length_dot,
+            tendon_force: o.tendon_force,
+            fiber_velocity: o.fiber_velocity,
+        }
+    }
+
+    /// [`Self::calc_dynamics`]; with `FULL = false` only the fields of
+    /// [`Millard2012Derivatives`] (and `status`) are meaningful, the others
+    /// may be left 0.
+    #[inline(always)]
+    fn dynamics<const FULL: bool>(
+        &self,
+        excitation: f64,
+        activation: f64,
+        fiber_length: f64,
+        mtu_length: f64,
+        mtu_speed: f64,
+    ) -> Millard2012Output {
         let p = &self.params;
         let fiso = p.max_isometric_force;
         let ofl = p.optimal_fiber_length;
@@ -819,8 +912,7 @@ impl Millard2012 {
             self.clamp_fiber_length(fiber_length)
         };
         let lce_n = lce / ofl;
-        let phi = self.pennation_angle(lce);
-        let (sin_phi, cos_phi) = phi.sin_cos();
+        let (phi, sin_phi, cos_phi, tan_phi) = self.pennation(lce);
         let tl = mtu_length - lce * cos_phi;
         let tl_n = tl / tsl;
         let (fpe, dfpe) = self.fpe.value_and_derivative(lce_n);
@@ -872,7 +964,7 @@ impl Millard2012 {
             }
         }
 
-        let mut dphidt = self.pennation_angular_velocity(phi.tan(), lce, dlce);
+        let mut dphidt = self.pennation_angular_velocity(tan_phi, lce, dlce);
         let mut dlce_at = dlce * cos_phi - lce * sin_phi * dphidt;
         let mut dtl = if rigid {
             0.0
@@ -895,7 +987,7 @@ impl Millard2012 {
         }
         let (mut fm, mut a_fm, mut p1_fm, mut p2_fm) = (0.0, 0.0, 0.0, 0.0);
         let (mut fm_at, mut dfm_dlce, mut dfm_at_dlce_at, mut dft_dtl) = (0.0, 0.0, 0.0, 0.0);
-        if !clamped {
+        if !clamped && (FULL || rigid) {
             a_fm = active_force(fiso, a, fal, fv);
             p1_fm = passive_elastic_force(fiso, fpe);
             p2_fm = passive_damping_force(fiso, dlce_n, beta);
@@ -905,10 +997,12 @@ impl Millard2012 {
                 p2_fm = -a_fm - p1_fm;
             }
             fm_at = fm * cos_phi;
-            dfm_dlce = fiber_stiffness(fiso, a, fv, dfpe, dfal, ofl);
-            let dfm_at_dlce = self.dfm_at_dlce(fm, dfm_dlce, lce, sin_phi, cos_phi);
-            dfm_at_dlce_at = self.dfm_at_dlce_at(dfm_at_dlce, sin_phi, cos_phi, lce);
-            dft_dtl = tendon_stiffness;
+            if FULL {
+                dfm_dlce = fiber_stiffness(fiso, a, fv, dfpe, dfal, ofl);
+                let dfm_at_dlce = self.dfm_at_dlce(fm, dfm_dlce, lce, sin_phi, cos_phi);
+                dfm_at_dlce_at = self.dfm_at_dlce_at(dfm_at_dlce, sin_phi, cos_phi, lce);
+                dft_dtl = tendon_stiffness;
+            }
         }
         let fse_out = if rigid { fm_at / fiso } else { fse };
 
@@ -1010,6 +1104,9 @@ impl Millard2012 {
             fal: f64,
             fpe: f64,
             fse: f64,
+            dfal: f64,
+            dfpe: f64,
+            dfse: f64,
             fm: f64,
             ferr: f64,
             dfm_at_dlce: f64,
@@ -1020,33 +1117,26 @@ impl Millard2012 {
         let dlce_n = 0.0;
 
         let position = |s: &mut St| {
-            s.phi = self.pennation_angle(s.lce);
-            s.cos_phi = s.phi.cos();
-            s.sin_phi = s.phi.sin();
+            (s.phi, s.sin_phi, s.cos_phi, _) = self.pennation(s.lce);
             s.tl = ml - s.lce * s.cos_phi;
             s.lce_n = s.lce / ofl;
             s.tl_n = s.tl / tsl;
         };
+        // Values and slopes at once (`partials` always follows at the same
+        // lengths).
         let multipliers = |s: &mut St| {
-            s.fal = self.fal.value(s.lce_n);
-            s.fpe = self.fpe.value(s.lce_n);
-            s.fse = self.fse.value(s.tl_n);
+            (s.fal, s.dfal) = self.fal.value_and_derivative(s.lce_n);
+            (s.fpe, s.dfpe) = self.fpe.value_and_derivative(s.lce_n);
+            (s.fse, s.dfse) = self.fse.value_and_derivative(s.tl_n);
         };
         let force_error = |s: &mut St| {
             s.fm = fiber_force(fiso, ma, s.fal, fv, s.fpe, dlce_n, beta);
             s.ferr = s.fm * s.cos_phi - s.fse * fiso;
         };
         let partials = |s: &mut St| {
-            let dfm_dlce = fiber_stiffness(
-                fiso,
-                ma,
-                fv,
-                self.fpe.derivative(s.lce_n, 1),
-                self.fal.derivative(s.lce_n, 1),
-                ofl,
-            );
+            let dfm_dlce = fiber_stiffness(fiso, ma, fv, s.dfpe, s.dfal, ofl);
             s.dfm_at_dlce = self.dfm_at_dlce(s.fm, dfm_dlce, s.lce, s.sin_phi, s.cos_phi);
-            let dft_dtl = self.fse.derivative(s.tl_n, 1) * fiso / tsl;
+            let dft_dtl = s.dfse * fiso / tsl;
             let dphi = self.dphi_dlce(s.lce);
             let dtl_dlce = s.lce * s.sin_phi * dphi - s.cos_phi;
             s.dft_dlce = dft_dtl * dtl_dlce;
@@ -1064,6 +1154,9 @@ impl Millard2012 {
             fal: 0.0,
             fpe: 0.0,
             fse: 0.0,
+            dfal: 0.0,
+            dfpe: 0.0,
+            dfse: 0.0,
             fm: 0.0,
             ferr: f64::MAX,
             dfm_at_dlce: 0.0,

@@ -415,3 +415,49 @@ fn equilibrium_matches_opensim() {
     assert!(statuses.contains_key("FiberAtLowerBound"));
     me.report_and_check("equilibrium", 1e-10);
 }
+
+#[test]
+fn calc_derivatives_is_calc_dynamics_bit_for_bit() {
+    let models = load_models();
+    let t = Table::load("millard_dynamics.csv");
+    let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+    let mut n = 0;
+    let mut check = |m: &Millard2012, u: f64, a: f64, lce: f64, lmt: f64, vmt: f64| {
+        let full = m.calc_dynamics(u, a, lce, lmt, vmt);
+        let lean = m.calc_derivatives(u, a, lce, lmt, vmt);
+        let ctx = || format!("u={u} a={a} lce={lce} lmt={lmt} vmt={vmt}");
+        assert_eq!(lean.status, full.status, "{}", ctx());
+        assert!(same(lean.activation_dot, full.activation_dot), "{}", ctx());
+        assert!(same(lean.fiber_length_dot, full.fiber_length_dot), "{}", ctx());
+        assert!(same(lean.tendon_force, full.tendon_force), "{}", ctx());
+        assert!(same(lean.fiber_velocity, full.fiber_velocity), "{}", ctx());
+        n += 1;
+    };
+    for r in &t.rows {
+        let g = |c: &str| num(&r[t.col(c)]);
+        check(
+            &models[r[t.col("case")].as_str()],
+            g("excitation"),
+            g("activation_in"),
+            g("fiber_length_in"),
+            g("mtu_length"),
+            g("mtu_speed"),
+        );
+    }
+    // A spread of states per model, including clamped and slack ones.
+    let mut names: Vec<&String> = models.keys().collect();
+    names.sort();
+    for name in names {
+        let m = &models[name];
+        let p = m.params();
+        let (ofl, tsl) = (p.optimal_fiber_length, p.tendon_slack_length);
+        let vmax = ofl * p.max_contraction_velocity;
+        for i in 0..400 {
+            let s = |k: u32| ((i as f64 + 0.5) * (0.618_033_988_749_895 * k as f64)).fract();
+            let lce = ofl * (0.2 + 1.8 * s(1));
+            let lmt = lce * (0.7 + 0.3 * s(2)) + tsl * (0.97 + 0.1 * s(3));
+            check(m, 1.2 * s(4) - 0.1, 1.2 * s(5) - 0.1, lce, lmt, vmax * (2.0 * s(6) - 1.0));
+        }
+    }
+    assert!(n > 8000, "{n}");
+}

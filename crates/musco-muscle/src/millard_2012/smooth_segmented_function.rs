@@ -65,6 +65,27 @@ const CELL_SEED_TOL: f64 = 1e-5;
 /// `1.5·2^52`: adding it rounds a double in (−2^51, 2^51) to an integer held
 /// in the low bits of the sum.
 const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
+/// Segments beyond the first located without branches (see
+/// [`SmoothSegmentedFunction::segment`]); curves with more use a scan.
+const FAST_SEGMENTS: usize = 4;
+
+/// Warm-start state of [`SmoothSegmentedFunction::value_and_slope_warm`]:
+/// the last solution `u_c + d` of `x(u) = x` in cell `cell` of segment `seg`
+/// (`[lo, hi)` in x) and `1/x'(u)` there.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Warm {
+    seg: usize,
+    cell: usize,
+    lo: f64,
+    hi: f64,
+    x: f64,
+    d: f64,
+    inv: f64,
+}
+
+/// Largest first-order step in `u` taken from a warm start (its error,
+/// ~`(x''/2x')·step²`, must stay well inside the Halley step's reach).
+const WARM_MAX_STEP: f64 = 1e-3;
 
 /// Value and first two derivatives of a curve at one point.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -99,6 +120,9 @@ struct Segment {
     inv_h: f64,
     last_cell: usize,
     first_cell: usize,
+    /// `X[0]·inv_h + 1/2`: `x·inv_h − cell_offset` is the cell coordinate of
+    /// `x` minus 1/2.
+    cell_offset: f64,
 }
 
 /// Bernstein basis of degree 5 at `u`.
@@ -271,13 +295,18 @@ impl Cell {
         }
     }
 
-    /// Seed and Halley step: `(d, x(u_c + d) − x)` with `d ≈ u − u_c`.
+    /// The seed `d0 ≈ u − u_c` for `x`.
     #[inline(always)]
-    fn solve(&self, x: f64) -> (f64, f64) {
+    fn seed(&self, x: f64) -> f64 {
         let q = &self.q;
         let sx = x - self.xs;
         let sx2 = sx * sx;
-        let d0 = self.ds + sx * ((q[0] + q[1] * sx) + sx2 * ((q[2] + q[3] * sx) + sx2 * q[4]));
+        self.ds + sx * ((q[0] + q[1] * sx) + sx2 * ((q[2] + q[3] * sx) + sx2 * q[4]))
+    }
+
+    /// One Halley step on `x(u_c + d) = x` from `d0`: `(d, x(u_c + d) − x)`.
+    #[inline(always)]
+    fn halley(&self, x: f64, d0: f64) -> (f64, f64) {
         let dx = x - self.x[0];
         let c = &self.x;
         // x(u_c + d) − x = (x[0] − x) + Σ_{j>=1} x[j] d^j.
@@ -288,6 +317,20 @@ impl Cell {
         // x at the expansion point (a segment end in the end cells): exact.
         let d1 = if dx == 0.0 { 0.0 } else { d1 };
         (d1, poly5_with(-dx, c, d1))
+    }
+
+    /// Whether the solution `d` with residual `r` is OpenSim's: `|r| <=
+    /// 100ε` (and `u` in [0, 1], to rounding).
+    #[inline(always)]
+    fn accept(&self, d: f64, r: f64) -> bool {
+        let u = self.u_c + d;
+        r.abs() <= U_TOL && (-1e-12..=1.0 + 1e-12).contains(&u)
+    }
+
+    /// Seed and Halley step: `(d, x(u_c + d) − x)` with `d ≈ u − u_c`.
+    #[inline(always)]
+    fn solve(&self, x: f64) -> (f64, f64) {
+        self.halley(x, self.seed(x))
     }
 }
 
@@ -353,6 +396,7 @@ impl Segment {
                     inv_h: count as f64 / (xb - xa),
                     last_cell: count - 1,
                     first_cell,
+                    cell_offset: xa * (count as f64 / (xb - xa)) + 0.5,
                 });
             }
             count *= 2;
@@ -425,8 +469,11 @@ impl Segment {
 #[derive(Clone, Debug)]
 pub struct SmoothSegmentedFunction {
     segments: Vec<Segment>,
-    /// Each segment starts where the previous one ends (in x).
+    /// Each segment starts where the previous one ends (in x), and there are
+    /// at most `FAST_SEGMENTS + 1` of them: then `starts` holds the starts
+    /// of all segments but the first, padded with +inf.
     contiguous: bool,
+    starts: [f64; FAST_SEGMENTS],
     /// Cells of all segments.
     cells: Vec<Cell>,
     x0: f64,
@@ -467,10 +514,18 @@ impl SmoothSegmentedFunction {
             .map(|(px, py)| Segment::new(*px, *py, &mut cells))
             .collect::<Result<Vec<_>, _>>()?;
         cells.shrink_to_fit();
-        let contiguous = segments.windows(2).all(|w| w[0].px[5] == w[1].px[0]);
+        let contiguous = segments.len() <= FAST_SEGMENTS + 1
+            && segments.windows(2).all(|w| w[0].px[5] == w[1].px[0]);
+        let mut starts = [f64::INFINITY; FAST_SEGMENTS];
+        if contiguous {
+            for (s, seg) in starts.iter_mut().zip(&segments[1..]) {
+                *s = seg.px[0];
+            }
+        }
         Ok(SmoothSegmentedFunction {
             segments,
             contiguous,
+            starts,
             cells,
             x0,
             x1,
@@ -508,26 +563,88 @@ impl SmoothSegmentedFunction {
     /// that is the number of later segments starting at or before `x`,
     /// counted without branches.
     #[inline(always)]
-    fn segment(&self, x: f64) -> Option<&Segment> {
+    fn segment(&self, x: f64) -> Option<usize> {
+        let segs = &self.segments;
         if self.contiguous {
-            let first = &self.segments[0];
-            let last = &self.segments[self.segments.len() - 1];
-            if !(x >= first.px[0] && x <= last.px[5]) {
+            if !(x >= segs[0].px[0] && x <= segs[segs.len() - 1].px[5]) {
                 return None;
             }
-            let i: usize = self.segments[1..]
-                .iter()
-                .map(|s| (x >= s.px[0]) as usize)
-                .sum();
-            return Some(&self.segments[i]);
+            return Some(self.starts.iter().map(|&s| (x >= s) as usize).sum());
         }
-        match self.segments.iter().find(|s| x >= s.px[0] && x < s.px[5]) {
-            Some(s) => Some(s),
-            None => match self.segments.last() {
-                Some(last) if x == last.px[5] => Some(last),
-                _ => None,
+        match segs.iter().position(|s| x >= s.px[0] && x < s.px[5]) {
+            Some(i) => Some(i),
+            None if x == segs[segs.len() - 1].px[5] => Some(segs.len() - 1),
+            None => None,
+        }
+    }
+
+    /// The segment holding an interior `x` and the index of its cell in
+    /// `self.cells`.
+    #[inline(always)]
+    fn locate(&self, x: f64) -> Option<(usize, usize)> {
+        let i = self.segment(x)?;
+        let seg = &self.segments[i];
+        // Cell index floor((x − X[0])·cells/width), by rounding it minus 1/2
+        // to an integer with the 1.5·2^52 trick (near a cell boundary either
+        // neighbour may be picked; both cover it).
+        let k = ((x * seg.inv_h - seg.cell_offset) + ROUND_MAGIC).to_bits() as u32 as i32;
+        let k = (k.max(0) as usize).min(seg.last_cell);
+        Some((i, seg.first_cell + k))
+    }
+
+    /// Value and slope at `x` for a sequence of nearby `x` (an outer Newton
+    /// iteration), as `(y, n, m)` with `dy/dx = n/m` (`n = y'(u)`,
+    /// `m = x'(u)` in the Bézier segments, `m = 1` elsewhere), so that the
+    /// caller can fold the division into its own. `warm` carries the
+    /// previous solution, whose first-order update seeds the Halley step
+    /// when `x` is in the same segment and close (saving the cell lookup and
+    /// the seed series). The root reached is the same (to rounding) and
+    /// OpenSim's residual check is applied as always. Start with `None`.
+    #[inline(always)]
+    pub(crate) fn value_and_slope_warm(
+        &self,
+        x: f64,
+        warm: &mut Option<Warm>,
+    ) -> (f64, f64, f64) {
+        if x < self.x0 {
+            *warm = None;
+            return (self.y0 + self.dydx0 * (x - self.x0), self.dydx0, 1.0);
+        }
+        if x > self.x1 {
+            *warm = None;
+            return (self.y1 + self.dydx1 * (x - self.x1), self.dydx1, 1.0);
+        }
+        let (i, k, d0) = match *warm {
+            Some(w) if x >= w.lo && x < w.hi && ((x - w.x) * w.inv).abs() <= WARM_MAX_STEP => {
+                (w.seg, w.cell, w.d + (x - w.x) * w.inv)
+            }
+            _ => match self.locate(x) {
+                Some((i, k)) => (i, k, self.cells[k].seed(x)),
+                None => {
+                    *warm = None;
+                    return (f64::NAN, f64::NAN, f64::NAN);
+                }
             },
+        };
+        let (seg, cell) = (&self.segments[i], &self.cells[k]);
+        let (d, r) = cell.halley(x, d0);
+        if !cell.accept(d, r) {
+            *warm = None;
+            let (y, dydx, _) = seg.point_at_u(seg.solve_u_slow(x, cell.u_c + d));
+            return (y, dydx, 1.0);
         }
+        let (cx, cy) = (&cell.x, &cell.y);
+        let dxdu = poly5_d1(cx, d);
+        *warm = Some(Warm {
+            seg: i,
+            cell: k,
+            lo: seg.px[0],
+            hi: seg.px[5],
+            x,
+            d,
+            inv: 1.0 / dxdu,
+        });
+        (poly5(cy, d), poly5_d1(cy, d), dxdu)
     }
 
     /// `(y, dy/dx, d²y/dx²)` at `x`; the second derivative is computed only
@@ -542,18 +659,12 @@ impl SmoothSegmentedFunction {
         if x > self.x1 {
             return (self.y1 + self.dydx1 * (x - self.x1), self.dydx1, 0.0);
         }
-        let seg = match self.segment(x) {
-            Some(s) => s,
+        let (seg, cell) = match self.locate(x) {
+            Some((i, k)) => (&self.segments[i], &self.cells[k]),
             None => return (f64::NAN, f64::NAN, f64::NAN),
         };
-        // Cell index floor((x − X[0])·cells/width), by rounding t − 1/2 to an
-        // integer with the 1.5·2^52 trick (a tie picks either neighbour;
-        // both cover their common end).
-        let t = (x - seg.px[0]) * seg.inv_h - 0.5;
-        let k = (((t + ROUND_MAGIC).to_bits() as u32) as usize).min(seg.last_cell);
-        let cell = &self.cells[seg.first_cell + k];
         let (d, r) = cell.solve(x);
-        if !(r.abs() <= U_TOL) {
+        if !cell.accept(d, r) {
             return seg.point_at_u(seg.solve_u_slow(x, cell.u_c + d));
         }
         let (cx, cy) = (&cell.x, &cell.y);
@@ -673,5 +784,46 @@ mod tests {
         assert_eq!(f.value(2.0), 4.0);
         assert_eq!(f.eval(-1.0).second_derivative, 0.0);
         assert!(f.value(f64::NAN).is_nan());
+    }
+
+    /// The curves of the default muscle (damped and undamped) take the fast
+    /// path everywhere, land within 1e-15 of the root (OpenSim accepts 100ε),
+    /// and evaluate exactly at the segment ends.
+    #[test]
+    fn default_curves_solve_on_the_fast_path() {
+        use crate::millard_2012::{Millard2012, Millard2012Params};
+        for damping in [0.1, 0.0] {
+            let m = Millard2012::new(Millard2012Params {
+                fiber_damping: damping,
+                ..Default::default()
+            })
+            .unwrap();
+            for f in [
+                m.active_force_length_curve(),
+                m.force_velocity_curve(),
+                m.force_velocity_inverse_curve(),
+                m.fiber_force_length_curve(),
+                m.tendon_force_length_curve(),
+            ] {
+                let (x0, x1) = f.domain();
+                let mut worst: f64 = 0.0;
+                for i in 0..=20_000 {
+                    let x = x0 + (x1 - x0) * i as f64 / 20_000.0;
+                    let (_, k) = f.locate(x).unwrap();
+                    let cell = &f.cells[k];
+                    let (d, r) = cell.solve(x);
+                    assert!(cell.accept(d, r), "x = {x}: slow path");
+                    worst = worst.max(r.abs());
+                }
+                assert!(worst <= 1e-15, "residual {worst}");
+                for i in 0..f.num_segments() {
+                    let (px, py) = f.control_points(i);
+                    assert_eq!(f.value(px[0]), py[0]);
+                    if i + 1 == f.num_segments() {
+                        assert_eq!(f.value(px[5]), py[5]);
+                    }
+                }
+            }
+        }
     }
 }
