@@ -88,6 +88,19 @@ def _build_parser() -> _Parser:
     f.add_argument("--repeat", type=_count, default=3, metavar="N", help="musco runs; the best is reported (default 3)")
     f.add_argument("--opensim-repeat", type=_count, default=1, metavar="N", help="OpenSim runs (default 1)")
     f.add_argument("--no-opensim", action="store_true", help="do not run OpenSim even if it is installed")
+
+    mo = sub.add_parser("model", help="model-editing tools that write .osim files")
+    msub = mo.add_subparsers(dest="model_tool", metavar="TOOL", parser_class=_Parser)
+    msub.required = True
+    fc = msub.add_parser("add-foot-contact",
+                         help="add five contact spheres per foot and a ground half-space (HuntCrossleyForce)")
+    fc.add_argument("model", metavar="MODEL.osim", help="OpenSim gait model (bodies calcn_r/l, toes_r/l)")
+    fc.add_argument("-o", "--out", required=True, metavar="OUT.osim", help="output model file")
+    for name, unit in (("stiffness", "Pa"), ("dissipation", "s/m"), ("static-friction", ""),
+                       ("dynamic-friction", ""), ("viscous-friction", "s/m"), ("transition-velocity", "m/s"),
+                       ("radius", "m")):
+        fc.add_argument(f"--{name}", type=_positive(f"--{name}", allow_zero=True), default=None,
+                        help=f"override the default {name.replace('-', ' ')}" + (f" [{unit}]" if unit else ""))
     return p
 
 
@@ -212,6 +225,19 @@ def _cmd_bench_forward(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_add_foot_contact(args: argparse.Namespace) -> int:
+    from .tools.foot_contact import FootContactParameters, add_foot_contact, with_overrides
+
+    _check_file(args.model, "model")
+    params = with_overrides(FootContactParameters(), stiffness=args.stiffness, dissipation=args.dissipation,
+                            static_friction=args.static_friction, dynamic_friction=args.dynamic_friction,
+                            viscous_friction=args.viscous_friction,
+                            transition_velocity=args.transition_velocity, radius=args.radius)
+    out = add_foot_contact(args.model, args.out, params)
+    print(f"wrote {out} (10 contact spheres, floor half-space, HuntCrossleyForce 'foot_ground_contact')")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``musco`` command; returns the exit code."""
     from .errors import ModelError, MuscoError
@@ -224,6 +250,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             args = parser.parse_args(argv)
             if args.command == "simulate":
                 return _cmd_simulate(args)
+            if args.command == "model":
+                return _cmd_add_foot_contact(args)
             return _cmd_bench_forward(args)
         except UserError as e:
             print(f"{PROG}: error: {e}", file=sys.stderr)
