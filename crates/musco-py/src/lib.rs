@@ -121,11 +121,7 @@ impl NativeModel {
         contact_mode: &str,
         platform: Option<(Vec<f64>, f64, f64, f64, f64)>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
-        let contact_loop_mode = match contact_mode {
-            "independent" => musco_dynamics::ContactLoopMode::Independent,
-            "opensim" => musco_dynamics::ContactLoopMode::OpenSim,
-            m => return Err(PyValueError::new_err(format!("contact_mode must be 'independent' or 'opensim', got '{m}'"))),
-        };
+        let contact_loop_mode = parse_contact_mode(contact_mode)?;
         let platform = match platform {
             None => None,
             Some((dir, distance, duration, peak_velocity, start)) => {
@@ -202,13 +198,16 @@ impl NativeModel {
 
     /// Time derivatives of the state vector `y` (in `state_names` order) at
     /// time `t` with actuator controls `controls` (in `actuator_names` order).
+    #[pyo3(signature = (t, y, controls, contact_mode = "independent"))]
     fn state_derivatives<'py>(
         &self,
         py: Python<'py>,
         t: f64,
         y: PyReadonlyArray1<'py, f64>,
         controls: PyReadonlyArray1<'py, f64>,
+        contact_mode: &str,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let mode = parse_contact_mode(contact_mode)?;
         let model = &*self.model;
         let layout = musco_dynamics::StateLayout::new(model);
         let order = layout.opensim_order();
@@ -225,11 +224,52 @@ impl NativeModel {
             }
             layout.unpack(&yl, &mut data);
             data.t = t;
+            data.contact_loop_mode = mode;
             data.controls.copy_from_slice(c);
             let mut yd = vec![0.0; layout.ny];
             layout.derivative(model, &mut data, &mut yd).map(|_| order.iter().map(|&i| yd[i]).collect::<Vec<f64>>())
         })?;
         r.map(|v| v.into_pyarray(py)).map_err(|e| MuscoSimulationError::new_err(e.to_string()))
+    }
+
+    /// Joint-space mass matrix M(q), shape (nq, nq), rows and columns in
+    /// `coordinate_names` order.
+    fn mass_matrix<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = q.as_slice()?;
+        check_q(&self.model, q)?;
+        let model = &*self.model;
+        let nq = model.nq();
+        let m = guarded("mass_matrix", || {
+            let mut data = new_data(model);
+            data.q.copy_from_slice(q);
+            musco_dynamics::kinematics::fwd_position(model, &mut data);
+            musco_dynamics::crba::body_inertias(model, &mut data);
+            musco_dynamics::crba::crba(model, &mut data);
+            data.M.clone()
+        })?;
+        m.into_pyarray(py).reshape([nq, nq])
+    }
+
+    /// Whole-body centre of mass [m] and its velocity [m/s] at (q, u).
+    fn center_of_mass<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+        u: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+        let (q, u) = (q.as_slice()?, u.as_slice()?);
+        check_q(&self.model, q)?;
+        check_q(&self.model, u)?;
+        let model = &*self.model;
+        let (p, v) = guarded("center_of_mass", || {
+            let mut data = new_data(model);
+            data.q.copy_from_slice(q);
+            data.u.copy_from_slice(u);
+            musco_dynamics::kinematics::fwd_position(model, &mut data);
+            musco_dynamics::kinematics::fwd_velocity(model, &mut data);
+            musco_dynamics::com::center_of_mass(model, &data)
+        })?;
+        Ok((p.0.to_vec().into_pyarray(py), v.0.to_vec().into_pyarray(py)))
     }
 
     /// Path length [m] of `muscle` at coordinates `q` (model order).
@@ -257,6 +297,14 @@ impl NativeModel {
             let mut data = new_data(&self.model);
             analysis::moment_arm(&self.model, &mut data, m, c, q)
         })
+    }
+}
+
+fn parse_contact_mode(mode: &str) -> PyResult<musco_dynamics::ContactLoopMode> {
+    match mode {
+        "independent" => Ok(musco_dynamics::ContactLoopMode::Independent),
+        "opensim" => Ok(musco_dynamics::ContactLoopMode::OpenSim),
+        m => Err(PyValueError::new_err(format!("contact_mode must be 'independent' or 'opensim', got '{m}'"))),
     }
 }
 
