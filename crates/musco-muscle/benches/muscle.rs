@@ -3,8 +3,8 @@
 //!
 //! For each case a fixed, deterministic spread of states (activation,
 //! excitation, fibre length, path length and speed covering the active range
-//! of the curves, shortening and lengthening) is evaluated in a loop; the
-//! best of several timed repeats is reported in ns per call.
+//! of the curves, shortening and lengthening) is evaluated in a loop of
+//! independent calls; the fastest pass is reported in ns per call.
 
 use musco_muscle::millard_2012::{Millard2012, Millard2012Params};
 use musco_muscle::thelen_2003::{self, Thelen2003Params};
@@ -45,28 +45,21 @@ fn states(ofl: f64, tsl: f64, penn: f64, vmax: f64, n: usize) -> Vec<State> {
         .collect()
 }
 
-/// Best time per call (ns) of `f` over `items`.
+/// Time per call (ns) of `f` over `items`: the fastest of many short passes
+/// (each pass over all items takes well under a millisecond, so the minimum
+/// filters out interference from other processes).
 fn time<T>(items: &[T], mut f: impl FnMut(&T) -> f64) -> f64 {
     let mut acc = 0.0;
-    // Warm up and size the batch to ~20 ms.
+    let mut best = f64::INFINITY;
     let t0 = Instant::now();
-    let mut reps = 0usize;
-    while t0.elapsed() < Duration::from_millis(20) {
+    let mut passes = 0;
+    while passes < 100 || (t0.elapsed() < Duration::from_millis(300) && passes < 20_000) {
+        let t = Instant::now();
         for it in items {
             acc += f(black_box(it));
         }
-        reps += 1;
-    }
-    let mut best = f64::INFINITY;
-    for _ in 0..15 {
-        let t = Instant::now();
-        for _ in 0..reps {
-            for it in items {
-                acc += f(black_box(it));
-            }
-        }
-        let ns = t.elapsed().as_nanos() as f64 / (reps * items.len()) as f64;
-        best = best.min(ns);
+        best = best.min(t.elapsed().as_nanos() as f64 / items.len() as f64);
+        passes += 1;
     }
     black_box(acc);
     best
@@ -86,13 +79,41 @@ fn main() {
             ..Default::default()
         };
         let s = states(p.optimal_fiber_length, p.tendon_slack_length, penn, 10.0, N);
-        report(&format!("{label}: calc_dynamics"), time(&s, |&(u, a, l, lmt, vmt)| {
-            let o = thelen_2003::calc_dynamics(&p, u, a, l, lmt, vmt);
-            o.activation_dot + o.fiber_length_dot + o.tendon_force
-        }));
-        report(&format!("{label}: equilibrium_fiber_length"), time(&s[..256], |&(_, a, _, lmt, vmt)| {
-            thelen_2003::equilibrium_fiber_length(&p, a, lmt, vmt).unwrap_or(0.0)
-        }));
+        report(
+            &format!("{label}: calc_dynamics"),
+            time(&s, |&(u, a, l, lmt, vmt)| {
+                let o = thelen_2003::calc_dynamics(&p, u, a, l, lmt, vmt);
+                o.activation_dot + o.fiber_length_dot + o.tendon_force
+            }),
+        );
+        report(
+            &format!("{label}: calc_derivatives"),
+            time(&s, |&(u, a, l, lmt, vmt)| {
+                let d = thelen_2003::calc_derivatives(&p, u, a, l, lmt, vmt);
+                d.activation_dot + d.fiber_length_dot + d.tendon_force
+            }),
+        );
+        let t = thelen_2003::Thelen2003::new(p).unwrap();
+        report(
+            &format!("{label}: Thelen2003::calc_dynamics"),
+            time(&s, |&(u, a, l, lmt, vmt)| {
+                let o = t.calc_dynamics(u, a, l, lmt, vmt);
+                o.activation_dot + o.fiber_length_dot + o.tendon_force
+            }),
+        );
+        report(
+            &format!("{label}: Thelen2003::calc_derivatives"),
+            time(&s, |&(u, a, l, lmt, vmt)| {
+                let d = t.calc_derivatives(u, a, l, lmt, vmt);
+                d.activation_dot + d.fiber_length_dot + d.tendon_force
+            }),
+        );
+        report(
+            &format!("{label}: equilibrium_fiber_length"),
+            time(&s[..256], |&(_, a, _, lmt, vmt)| {
+                thelen_2003::equilibrium_fiber_length(&p, a, lmt, vmt).unwrap_or(0.0)
+            }),
+        );
     }
 
     // ---- Millard 2012
@@ -116,13 +137,26 @@ fn main() {
             .unwrap();
             let p = *m.params();
             let s = states(p.optimal_fiber_length, p.tendon_slack_length, penn, 10.0, N);
-            report(&format!("{label}: calc_dynamics"), time(&s, |&(u, a, l, lmt, vmt)| {
-                let o = m.calc_dynamics(u, a, l, lmt, vmt);
-                o.activation_dot + o.fiber_length_dot + o.tendon_force
-            }));
-            report(&format!("{label}: equilibrium_fiber_length"), time(&s[..256], |&(_, a, _, lmt, vmt)| {
-                m.equilibrium_fiber_length(a, lmt, vmt).unwrap_or(0.0)
-            }));
+            report(
+                &format!("{label}: calc_dynamics"),
+                time(&s, |&(u, a, l, lmt, vmt)| {
+                    let o = m.calc_dynamics(u, a, l, lmt, vmt);
+                    o.activation_dot + o.fiber_length_dot + o.tendon_force
+                }),
+            );
+            report(
+                &format!("{label}: calc_derivatives"),
+                time(&s, |&(u, a, l, lmt, vmt)| {
+                    let d = m.calc_derivatives(u, a, l, lmt, vmt);
+                    d.activation_dot + d.fiber_length_dot + d.tendon_force
+                }),
+            );
+            report(
+                &format!("{label}: equilibrium_fiber_length"),
+                time(&s[..256], |&(_, a, _, lmt, vmt)| {
+                    m.equilibrium_fiber_length(a, lmt, vmt).unwrap_or(0.0)
+                }),
+            );
         }
     }
 
@@ -132,12 +166,18 @@ fn main() {
     let xs: Vec<f64> = (0..N).map(|_| r.range(0.5, 1.6)).collect();
     let fal = m.active_force_length_curve();
     report("curve fal: value", time(&xs, |&x| fal.value(x)));
-    report("curve fal: value_and_derivative", time(&xs, |&x| {
-        let (v, d) = fal.value_and_derivative(x);
-        v + d
-    }));
-    report("curve fal: eval", time(&xs, |&x| {
-        let c = fal.eval(x);
-        c.value + c.first_derivative + c.second_derivative
-    }));
+    report(
+        "curve fal: value_and_derivative",
+        time(&xs, |&x| {
+            let (v, d) = fal.value_and_derivative(x);
+            v + d
+        }),
+    );
+    report(
+        "curve fal: eval",
+        time(&xs, |&x| {
+            let c = fal.eval(x);
+            c.value + c.first_derivative + c.second_derivative
+        }),
+    );
 }

@@ -4,5 +4,5 @@
 //! states, path length and speed) so it can be tested against OpenSim and
 //! finite differences without a multibody system.
 
-pub mod thelen_2003;
 pub mod millard_2012;
+pub mod thelen_2003;

@@ -24,6 +24,16 @@
 //! pub struct Thelen2003Output { .. }            // Copy, no allocation
 //! pub fn calc_dynamics(p, excitation, activation, fiber_length, mtu_length, mtu_speed)
 //!     -> Thelen2003Output;
+//! pub fn calc_derivatives(p, excitation, activation, fiber_length, mtu_length, mtu_speed)
+//!     -> Thelen2003Derivatives;                 // what an integrator needs, same bits
+//! pub struct Thelen2003 { .. }                  // params + derived constants, built once
+//! impl Thelen2003 {
+//!     pub fn new(p) -> Result<Thelen2003, String>;       // validates
+//!     pub fn params(&self) -> &Thelen2003Params;
+//!     pub fn calc_dynamics(&self, ..) -> Thelen2003Output;       // = the free functions,
+//!     pub fn calc_derivatives(&self, ..) -> Thelen2003Derivatives; // bit for bit, without
+//!     pub fn calc_equilibrium(&self, ..); pub fn equilibrium_fiber_length(&self, ..); // per-call setup
+//! }
 //! pub fn calc_activation_derivative(p, excitation, activation) -> f64;
 //! pub fn clamp_activation(p, activation) -> f64;
 //! pub fn calc_pennation_angle(p, fiber_length) -> f64;
@@ -42,6 +52,13 @@
 //!     -> Result<f64, ForceVelocityError>;                  // calcfvInv
 //! pub const SIGNIFICANT_REAL: f64; pub const SQRT_EPS: f64; // SimTK constants used
 //! ```
+//!
+//! All results are OpenSim's bit for bit (same operations in the same order;
+//! constants such as `exp(3)` are hoisted, not re-derived). The free
+//! functions recompute what they need of the parameter-derived constants
+//! (pennation geometry: `sin` of the two angles for a pennated muscle;
+//! `exp(KshapePassive)` when the fibre is stretched) on every call;
+//! [`Thelen2003`] computes them once.
 //!
 //! # OpenSim behaviours reproduced (and where they come from)
 //!
@@ -111,6 +128,10 @@ pub const SQRT_EPS: f64 = 1.490_116_119_384_765_6e-8;
 /// Shape constants of Thelen's tendon toe region.
 const TENDON_K_TOE: f64 = 3.0;
 const TENDON_F_TOE: f64 = 0.33;
+/// `exp(TENDON_K_TOE)` = `exp(3)` as libm computes it (checked in a test).
+const EXP_K_TOE: f64 = 20.085_536_923_187_668;
+/// `F_toe / (exp(k_toe) − 1)`.
+const TOE_SCALE: f64 = TENDON_F_TOE / (EXP_K_TOE - 1.0);
 
 /// All properties of an OpenSim `Thelen2003Muscle` that affect its dynamics,
 /// with OpenSim 4.6's defaults (see [`Default`]). Angles in radians.
@@ -408,20 +429,34 @@ pub fn calc_active_force_length_derivative(p: &Thelen2003Params, norm_fiber_leng
 /// `f_PE(l) = (exp(KshapePassive (l - 1) / FmaxMuscleStrain) - 1) / (exp(KshapePassive) - 1)`
 /// for `l > 1`, else 0.
 pub fn calc_passive_force_length(p: &Thelen2003Params, norm_fiber_length: f64) -> f64 {
-    if norm_fiber_length > 1.0 {
+    passive_force_length(p, None, norm_fiber_length)
+}
+
+/// `d f_PE / d l = (k / e0) exp(k (l - 1) / e0) / (exp(k) - 1)` for `l > 1`, else 0.
+pub fn calc_passive_force_length_derivative(p: &Thelen2003Params, norm_fiber_length: f64) -> f64 {
+    passive_force_length_derivative(p, None, norm_fiber_length)
+}
+
+/// [`calc_passive_force_length`] with `exp(k) − 1` given (or computed).
+#[inline(always)]
+fn passive_force_length(p: &Thelen2003Params, exp_k_m1: Option<f64>, l: f64) -> f64 {
+    if l > 1.0 {
         let k = p.kshape_passive;
-        ((k * (norm_fiber_length - 1.0) / p.fmax_muscle_strain).exp() - 1.0) / (k.exp() - 1.0)
+        let em1 = exp_k_m1.unwrap_or_else(|| k.exp() - 1.0);
+        ((k * (l - 1.0) / p.fmax_muscle_strain).exp() - 1.0) / em1
     } else {
         0.0
     }
 }
 
-/// `d f_PE / d l = (k / e0) exp(k (l - 1) / e0) / (exp(k) - 1)` for `l > 1`, else 0.
-pub fn calc_passive_force_length_derivative(p: &Thelen2003Params, norm_fiber_length: f64) -> f64 {
-    if norm_fiber_length > 1.0 {
+/// [`calc_passive_force_length_derivative`] with `exp(k) − 1` given (or computed).
+#[inline(always)]
+fn passive_force_length_derivative(p: &Thelen2003Params, exp_k_m1: Option<f64>, l: f64) -> f64 {
+    if l > 1.0 {
         let k = p.kshape_passive;
+        let em1 = exp_k_m1.unwrap_or_else(|| k.exp() - 1.0);
         let inv_e0 = 1.0 / p.fmax_muscle_strain;
-        k * inv_e0 * (k * (norm_fiber_length - 1.0) * inv_e0).exp() / (k.exp() - 1.0)
+        k * inv_e0 * (k * (l - 1.0) * inv_e0).exp() / em1
     } else {
         0.0
     }
@@ -432,7 +467,7 @@ pub fn calc_passive_force_length_derivative(p: &Thelen2003Params, norm_fiber_len
 /// `e_toe = 99 e0 e^3 / (166 e^3 - 67)`, `k_lin = 0.67 / (e0 - e_toe)`.
 pub fn tendon_toe_constants(p: &Thelen2003Params) -> (f64, f64) {
     let e0 = p.fmax_tendon_strain;
-    let e3 = 3.0f64.exp();
+    let e3 = EXP_K_TOE;
     let e_toe = (99.0 * e0 * e3) / (166.0 * e3 - 67.0);
     let k_lin = 0.67 / (e0 - e_toe);
     (e_toe, k_lin)
@@ -442,28 +477,34 @@ pub fn tendon_toe_constants(p: &Thelen2003Params) -> (f64, f64) {
 /// `f_SE = k_lin (x - e_toe) + 0.33` for `x > e_toe`;
 /// `0.33 / (e^3 - 1) (exp(3 x / e_toe) - 1)` for `0 < x <= e_toe`; else 0.
 pub fn calc_tendon_force_length(p: &Thelen2003Params, norm_tendon_length: f64) -> f64 {
-    let x = norm_tendon_length - 1.0;
-    let (e_toe, k_lin) = tendon_toe_constants(p);
-    if x > e_toe {
-        k_lin * (x - e_toe) + TENDON_F_TOE
-    } else if x > 0.0 {
-        (TENDON_F_TOE / (TENDON_K_TOE.exp() - 1.0)) * ((TENDON_K_TOE * x / e_toe).exp() - 1.0)
-    } else {
-        0.0
-    }
+    tendon_force_length(tendon_toe_constants(p), norm_tendon_length)
 }
 
 /// `d f_SE / d (l_T/l_s)`: `k_lin` above the toe, `0.33/(e^3-1) (3/e_toe) exp(3x/e_toe)`
 /// in the toe, 0 when slack.
 pub fn calc_tendon_force_length_derivative(p: &Thelen2003Params, norm_tendon_length: f64) -> f64 {
+    tendon_force_length_derivative(tendon_toe_constants(p), norm_tendon_length)
+}
+
+#[inline(always)]
+fn tendon_force_length((e_toe, k_lin): (f64, f64), norm_tendon_length: f64) -> f64 {
     let x = norm_tendon_length - 1.0;
-    let (e_toe, k_lin) = tendon_toe_constants(p);
+    if x > e_toe {
+        k_lin * (x - e_toe) + TENDON_F_TOE
+    } else if x > 0.0 {
+        TOE_SCALE * ((TENDON_K_TOE * x / e_toe).exp() - 1.0)
+    } else {
+        0.0
+    }
+}
+
+#[inline(always)]
+fn tendon_force_length_derivative((e_toe, k_lin): (f64, f64), norm_tendon_length: f64) -> f64 {
+    let x = norm_tendon_length - 1.0;
     if x > e_toe {
         k_lin
     } else if x > 0.0 {
-        (TENDON_F_TOE / (TENDON_K_TOE.exp() - 1.0))
-            * (TENDON_K_TOE / e_toe)
-            * (TENDON_K_TOE * x / e_toe).exp()
+        TOE_SCALE * (TENDON_K_TOE / e_toe) * (TENDON_K_TOE * x / e_toe).exp()
     } else {
         0.0
     }
@@ -486,6 +527,7 @@ fn fv_b(p: &Thelen2003Params, afl: f64, fm: f64) -> (f64, f64) {
 }
 
 /// Returns (value, slope) of the normalised fibre velocity at force `fm`.
+#[inline]
 fn norm_fiber_velocity_and_slope(
     p: &Thelen2003Params,
     activation: f64,
@@ -520,13 +562,23 @@ fn norm_fiber_velocity_and_slope(
 /// for `0 < F < T A Flen` (`T = fv_linear_extrap_threshold`); outside, `v` is
 /// extrapolated linearly from `F0 = 0` (concentric side) or `F0 = T A Flen`
 /// (eccentric side) with the slope `dv/dF` at `F0`.
+#[inline]
 pub fn calc_norm_fiber_velocity(
     p: &Thelen2003Params,
     activation: f64,
     fal: f64,
     a_fal_fv: f64,
 ) -> f64 {
-    norm_fiber_velocity_and_slope(p, activation, fal, a_fal_fv).0
+    // The value of norm_fiber_velocity_and_slope, without the slope where it
+    // is not needed.
+    let afl = activation * fal;
+    let k = 0.25 + 0.75 * activation;
+    let eccentric_limit = afl * p.flen * p.fv_linear_extrap_threshold;
+    if a_fal_fv > 0.0 && a_fal_fv < eccentric_limit {
+        k * (a_fal_fv - afl) / fv_b(p, afl, a_fal_fv).0
+    } else {
+        norm_fiber_velocity_and_slope(p, activation, fal, a_fal_fv).0
+    }
 }
 
 /// `d v / d F` of [`calc_norm_fiber_velocity`] (`calcDdlceDaFalFv`); constant
@@ -644,6 +696,17 @@ fn pennation_angle_with(p: &Thelen2003Params, g: &PennationGeometry, fiber_lengt
     }
 }
 
+/// `(sin φ, cos φ)` (one `sincos`, the same values as `sin`, `cos`; none
+/// for `φ = 0`).
+#[inline(always)]
+fn sin_cos(phi: f64) -> (f64, f64) {
+    if phi == 0.0 {
+        (phi, 1.0)
+    } else {
+        phi.sin_cos()
+    }
+}
+
 /// Pennation angle (rad) of the fixed-width (constant height) model at a
 /// fibre length: `asin(h / l)`, limited to `maximum_pennation_angle`, and 0
 /// for `pennation_angle_at_optimal <= Eps`.
@@ -730,20 +793,90 @@ fn d_fiber_force_along_tendon_d_lce(lce: f64, cosphi: f64, fm: f64, dfm_dlce: f6
 }
 
 /// dF_M/dl_CE at fixed `a f_V` (`calcDFmDlce`).
-#[inline]
-fn d_fiber_force_d_lce(p: &Thelen2003Params, lce: f64, a: f64, fv: f64) -> f64 {
+#[inline(always)]
+fn d_fiber_force_d_lce(p: &Thelen2003Params, d: &Derived, lce: f64, a: f64, fv: f64) -> f64 {
     let ofl = p.optimal_fiber_length;
     let lce_n = lce / ofl;
     let dfal = calc_active_force_length_derivative(p, lce_n);
-    let dfpe = calc_passive_force_length_derivative(p, lce_n);
+    let dfpe = passive_force_length_derivative(p, d.exp_k_m1, lce_n);
     ((a * fv) * dfal + dfpe) * p.max_isometric_force * (1.0 / ofl)
 }
 
+/// Constants derived from the parameters: computed once by
+/// [`Thelen2003::new`], per call (only what is used) by the free functions.
+/// Either way they are the values OpenSim computes, bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Derived {
+    /// Pennation geometry. Per call, `max_sin_pennation` is only computed
+    /// when the muscle is pennated or `h != 0`, and
+    /// `min_fiber_length_along_tendon` not at all (NaN).
+    g: PennationGeometry,
+    /// `exp(KshapePassive) − 1` (per call: `None`, computed where needed).
+    exp_k_m1: Option<f64>,
+    /// [`tendon_toe_constants`].
+    toe: (f64, f64),
+}
+
+impl Derived {
+    fn all(p: &Thelen2003Params) -> Derived {
+        Derived {
+            g: p.pennation_geometry(),
+            exp_k_m1: Some(p.kshape_passive.exp() - 1.0),
+            toe: tendon_toe_constants(p),
+        }
+    }
+
+    #[inline(always)]
+    fn per_call(p: &Thelen2003Params) -> Derived {
+        let h = p.optimal_fiber_length * p.pennation_angle_at_optimal.sin();
+        let max_sin = if p.pennation_angle_at_optimal > f64::EPSILON || h != 0.0 {
+            p.maximum_pennation_angle.sin()
+        } else {
+            f64::NAN
+        };
+        // As pennation_geometry(); h / sin(phi_max) = h for h = ±0.
+        let min_len = if p.maximum_pennation_angle > SIGNIFICANT_REAL {
+            if h == 0.0 {
+                h
+            } else {
+                h / max_sin
+            }
+        } else {
+            0.01 * p.optimal_fiber_length
+        };
+        Derived {
+            g: PennationGeometry {
+                parallelogram_height: h,
+                max_sin_pennation: max_sin,
+                min_fiber_length: min_len,
+                min_fiber_length_along_tendon: f64::NAN,
+            },
+            exp_k_m1: None,
+            toe: tendon_toe_constants(p),
+        }
+    }
+}
+
 /// dF_T/dl_T (`calcDFseDtl`).
-#[inline]
-fn d_tendon_force_d_tl(p: &Thelen2003Params, tl: f64) -> f64 {
+#[inline(always)]
+fn d_tendon_force_d_tl(p: &Thelen2003Params, d: &Derived, tl: f64) -> f64 {
     let tsl = p.tendon_slack_length;
-    calc_tendon_force_length_derivative(p, tl / tsl) * (p.max_isometric_force / tsl)
+    tendon_force_length_derivative(d.toe, tl / tsl) * (p.max_isometric_force / tsl)
+}
+
+/// What an integrator needs from [`calc_dynamics`]: the same code without
+/// the other outputs, so the fields are bit for bit those of
+/// [`Thelen2003Output`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Thelen2003Derivatives {
+    /// d(activation state)/dt (1/s).
+    pub activation_dot: f64,
+    /// d(fiber_length state)/dt (m/s).
+    pub fiber_length_dot: f64,
+    /// `f_SE F_iso` (N): the force along the path.
+    pub tendon_force: f64,
+    /// Fibre lengthening velocity (m/s).
+    pub fiber_velocity: f64,
 }
 
 /// State derivatives and forces at (`activation`, `fiber_length`) states for
@@ -751,6 +884,8 @@ fn d_tendon_force_d_tl(p: &Thelen2003Params, tl: f64) -> f64 {
 /// lengthening speed (m/s). Mirrors `calcMuscleLengthInfo`,
 /// `calcFiberVelocityInfo`, `calcMuscleDynamicsInfo`, `calcActivationRate`
 /// and `computeStateVariableDerivatives`. Assumes `p.validate()` is Ok.
+/// [`Thelen2003::calc_dynamics`] gives the same result without recomputing
+/// the parameter-derived constants.
 pub fn calc_dynamics(
     p: &Thelen2003Params,
     excitation: f64,
@@ -759,7 +894,62 @@ pub fn calc_dynamics(
     mtu_length: f64,
     mtu_speed: f64,
 ) -> Thelen2003Output {
-    let g = p.pennation_geometry();
+    dynamics::<true>(
+        p,
+        &Derived::per_call(p),
+        excitation,
+        activation,
+        fiber_length,
+        mtu_length,
+        mtu_speed,
+    )
+}
+
+/// [`calc_dynamics`] restricted to what an integrator needs (no
+/// stiffnesses, ...); bit for bit the same values. Assumes `p.validate()`
+/// is Ok.
+pub fn calc_derivatives(
+    p: &Thelen2003Params,
+    excitation: f64,
+    activation: f64,
+    fiber_length: f64,
+    mtu_length: f64,
+    mtu_speed: f64,
+) -> Thelen2003Derivatives {
+    derivatives(&dynamics::<false>(
+        p,
+        &Derived::per_call(p),
+        excitation,
+        activation,
+        fiber_length,
+        mtu_length,
+        mtu_speed,
+    ))
+}
+
+#[inline(always)]
+fn derivatives(o: &Thelen2003Output) -> Thelen2003Derivatives {
+    Thelen2003Derivatives {
+        activation_dot: o.activation_dot,
+        fiber_length_dot: o.fiber_length_dot,
+        tendon_force: o.tendon_force,
+        fiber_velocity: o.fiber_velocity,
+    }
+}
+
+/// [`calc_dynamics`]; with `FULL = false` only the fields of
+/// [`Thelen2003Derivatives`] are meaningful (the others may be 0).
+#[inline(always)]
+fn dynamics<const FULL: bool>(
+    p: &Thelen2003Params,
+    d: &Derived,
+    excitation: f64,
+    activation: f64,
+    fiber_length: f64,
+    mtu_length: f64,
+    mtu_speed: f64,
+) -> Thelen2003Output {
+    let g = &d.g;
     let ofl = p.optimal_fiber_length;
     let tsl = p.tendon_slack_length;
     let fiso = p.max_isometric_force;
@@ -768,23 +958,31 @@ pub fn calc_dynamics(
     // ---- length level (calcMuscleLengthInfo)
     let lce = g.min_fiber_length.max(fiber_length);
     let lce_n = lce / ofl;
-    let phi = pennation_angle_with(p, &g, lce);
-    let cosphi = phi.cos();
-    let sinphi = phi.sin();
+    let phi = pennation_angle_with(p, g, lce);
+    let (sinphi, cosphi) = sin_cos(phi);
     let lce_at = lce * cosphi;
     let tl = mtu_length - lce * cosphi;
     let tl_n = tl / tsl;
-    let fpe = calc_passive_force_length(p, lce_n);
+    // exp(k) − 1 once for f_PE and its slope (only used when stretched).
+    let exp_k_m1 = match d.exp_k_m1 {
+        Some(v) => Some(v),
+        None if lce_n > 1.0 => Some(p.kshape_passive.exp() - 1.0),
+        None => None,
+    };
+    let d = &Derived { exp_k_m1, ..*d };
+    let fpe = passive_force_length(p, exp_k_m1, lce_n);
     let fal = calc_active_force_length(p, lce_n);
 
     // ---- velocity level (calcFiberVelocityInfo)
     let a = clamp_activation(p, activation);
-    let fse = calc_tendon_force_length(p, tl_n);
+    let fse = tendon_force_length(d.toe, tl_n);
     let a_fal_fv = fse / cosphi - fpe;
     let mut fv = a_fal_fv / (a * fal);
     let mut dlce_n = calc_norm_fiber_velocity(p, a, fal, a_fal_fv);
     let mut dlce = dlce_n * vmax * ofl;
-    let mut dphi = if p.pennation_angle_at_optimal > f64::EPSILON {
+    // (Only the full output needs dphi: it feeds the along-tendon and tendon
+    // velocities.)
+    let mut dphi = if FULL && p.pennation_angle_at_optimal > f64::EPSILON {
         -(dlce / lce) * phi.tan()
     } else {
         0.0
@@ -804,12 +1002,12 @@ pub fn calc_dynamics(
     }
 
     // ---- dynamics level (calcMuscleDynamicsInfo)
-    let (afm, fm, dfm_dlce, dfm_at_dlce_at, dft_dtl) = if clamped {
+    let (afm, fm, dfm_dlce, dfm_at_dlce_at, dft_dtl) = if clamped || !FULL {
         (0.0, 0.0, 0.0, 0.0, 0.0)
     } else {
         let afm = a * fal * fv * fiso;
         let fm = (a * fal * fv + fpe) * fiso;
-        let dfm_dlce = d_fiber_force_d_lce(p, lce, a, fv);
+        let dfm_dlce = d_fiber_force_d_lce(p, d, lce, a, fv);
         let dfm_at_dlce =
             d_fiber_force_along_tendon_d_lce(lce, cosphi, fm, dfm_dlce, g.parallelogram_height);
         (
@@ -817,7 +1015,7 @@ pub fn calc_dynamics(
             fm,
             dfm_dlce,
             dfm_at_dlce * cosphi,
-            d_tendon_force_d_tl(p, tl),
+            d_tendon_force_d_tl(p, d, tl),
         )
     };
     // Muscle::calcMuscleStiffness (tendon compliance not ignored).
@@ -860,6 +1058,97 @@ pub fn calc_dynamics(
         tendon_stiffness: dft_dtl,
         muscle_stiffness,
         fiber_state_clamped: clamped,
+    }
+}
+
+/// A Thelen 2003 muscle with its parameter-derived constants (pennation
+/// geometry, curve constants) computed once. Its methods give bit for bit
+/// the results of the free functions of the same names.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Thelen2003 {
+    params: Thelen2003Params,
+    derived: Derived,
+}
+
+impl Thelen2003 {
+    /// Validates `params` ([`Thelen2003Params::validate`]).
+    pub fn new(params: Thelen2003Params) -> Result<Self, String> {
+        params.validate()?;
+        Ok(Thelen2003 {
+            params,
+            derived: Derived::all(&params),
+        })
+    }
+
+    pub fn params(&self) -> &Thelen2003Params {
+        &self.params
+    }
+
+    /// [`calc_dynamics`].
+    pub fn calc_dynamics(
+        &self,
+        excitation: f64,
+        activation: f64,
+        fiber_length: f64,
+        mtu_length: f64,
+        mtu_speed: f64,
+    ) -> Thelen2003Output {
+        dynamics::<true>(
+            &self.params,
+            &self.derived,
+            excitation,
+            activation,
+            fiber_length,
+            mtu_length,
+            mtu_speed,
+        )
+    }
+
+    /// [`calc_derivatives`].
+    pub fn calc_derivatives(
+        &self,
+        excitation: f64,
+        activation: f64,
+        fiber_length: f64,
+        mtu_length: f64,
+        mtu_speed: f64,
+    ) -> Thelen2003Derivatives {
+        derivatives(&dynamics::<false>(
+            &self.params,
+            &self.derived,
+            excitation,
+            activation,
+            fiber_length,
+            mtu_length,
+            mtu_speed,
+        ))
+    }
+
+    /// [`calc_equilibrium`].
+    pub fn calc_equilibrium(
+        &self,
+        activation: f64,
+        mtu_length: f64,
+        mtu_speed: f64,
+    ) -> Result<Thelen2003Equilibrium, EquilibriumError> {
+        equilibrium(
+            &self.params,
+            &self.derived,
+            activation,
+            mtu_length,
+            mtu_speed,
+        )
+    }
+
+    /// [`equilibrium_fiber_length`].
+    pub fn equilibrium_fiber_length(
+        &self,
+        activation: f64,
+        mtu_length: f64,
+        mtu_speed: f64,
+    ) -> Result<f64, EquilibriumError> {
+        self.calc_equilibrium(activation, mtu_length, mtu_speed)
+            .map(|e| e.fiber_length)
     }
 }
 
@@ -960,13 +1249,14 @@ fn simtk_sign(x: f64) -> f64 {
 /// Working variables of the equilibrium Newton iteration.
 struct EqSolve<'a> {
     p: &'a Thelen2003Params,
-    g: PennationGeometry,
+    d: &'a Derived,
     ma: f64,
     ml: f64,
     dml: f64,
     tol: f64,
     lce: f64,
     phi: f64,
+    sinphi: f64,
     cosphi: f64,
     tl: f64,
     lce_n: f64,
@@ -985,17 +1275,17 @@ struct EqSolve<'a> {
 
 impl EqSolve<'_> {
     fn update_position(&mut self) {
-        self.phi = pennation_angle_with(self.p, &self.g, self.lce);
-        self.cosphi = self.phi.cos();
+        self.phi = pennation_angle_with(self.p, &self.d.g, self.lce);
+        (self.sinphi, self.cosphi) = sin_cos(self.phi);
         self.tl = self.ml - self.lce * self.cosphi;
         self.lce_n = self.lce / self.p.optimal_fiber_length;
         self.tl_n = self.tl / self.p.tendon_slack_length;
     }
 
     fn update_multipliers(&mut self) {
-        self.fse = calc_tendon_force_length(self.p, self.tl_n);
+        self.fse = tendon_force_length(self.d.toe, self.tl_n);
         self.fal = calc_active_force_length(self.p, self.lce_n);
-        self.fpe = calc_passive_force_length(self.p, self.lce_n);
+        self.fpe = passive_force_length(self.p, self.d.exp_k_m1, self.lce_n);
     }
 
     fn update_force_error(&mut self) {
@@ -1008,18 +1298,19 @@ impl EqSolve<'_> {
         let p = self.p;
         let fiso = p.max_isometric_force;
         let tsl = p.tendon_slack_length;
-        let h = self.g.parallelogram_height;
+        let h = self.d.g.parallelogram_height;
         let lce = self.lce;
-        let dfm_dlce = d_fiber_force_d_lce(p, lce, self.ma, self.fv);
+        let dfm_dlce = d_fiber_force_d_lce(p, self.d, lce, self.ma, self.fv);
         self.dfm_at_dlce = d_fiber_force_along_tendon_d_lce(lce, self.cosphi, self.fm, dfm_dlce, h);
         self.dfm_at_dlce_at = self.dfm_at_dlce * self.cosphi;
-        self.dft_dtl = d_tendon_force_d_tl(p, self.tl);
-        // calcDFseDlce: dF_T/dl_CE through the tendon length.
+        // dF_T/dl_T (calcDFseDtl), and through the tendon length dF_T/dl_CE
+        // (calcDFseDlce): one tendon-curve slope for both.
+        let dfse = tendon_force_length_derivative(self.d.toe, self.tl / tsl);
+        self.dft_dtl = dfse * (fiso / tsl);
         let r = h / lce;
         let dphi_dlce = -h / (lce * lce * (1.0 - r * r).sqrt());
-        let dtl_dlce = -self.phi.cos() + lce * self.phi.sin() * dphi_dlce;
-        self.dft_dlce =
-            calc_tendon_force_length_derivative(p, self.tl / tsl) * dtl_dlce * (fiso / tsl);
+        let dtl_dlce = -self.cosphi + lce * self.sinphi * dphi_dlce;
+        self.dft_dlce = dfse * dtl_dlce * (fiso / tsl);
     }
 
     fn update_velocity(&mut self) -> Result<(), ForceVelocityError> {
@@ -1049,10 +1340,20 @@ pub fn calc_equilibrium(
     mtu_length: f64,
     mtu_speed: f64,
 ) -> Result<Thelen2003Equilibrium, EquilibriumError> {
+    equilibrium(p, &Derived::all(p), activation, mtu_length, mtu_speed)
+}
+
+fn equilibrium(
+    p: &Thelen2003Params,
+    d: &Derived,
+    activation: f64,
+    mtu_length: f64,
+    mtu_speed: f64,
+) -> Result<Thelen2003Equilibrium, EquilibriumError> {
     const MAX_ITER: u32 = 20;
     let fiso = p.max_isometric_force;
     let tsl = p.tendon_slack_length;
-    let g = p.pennation_geometry();
+    let g = d.g;
     let ma = clamp_activation(p, activation);
     let tol = (1e-8 * fiso).max(SIGNIFICANT_REAL * 10.0);
 
@@ -1068,13 +1369,14 @@ pub fn calc_equilibrium(
 
     let mut s = EqSolve {
         p,
-        g,
+        d,
         ma,
         ml: mtu_length,
         dml: mtu_speed,
         tol,
         lce: lce0,
         phi: 0.0,
+        sinphi: 0.0,
         cosphi: 1.0,
         tl: 1.01 * tsl,
         lce_n: 0.0,
@@ -1185,6 +1487,16 @@ mod tests {
     fn simtk_constants() {
         assert_eq!(SIGNIFICANT_REAL, f64::EPSILON.powf(0.875));
         assert_eq!(SQRT_EPS, f64::EPSILON.sqrt());
+    }
+
+    #[test]
+    fn hoisted_constants_are_libm_values() {
+        let e3 = std::hint::black_box(TENDON_K_TOE).exp();
+        assert_eq!(EXP_K_TOE.to_bits(), e3.to_bits());
+        assert_eq!(
+            TOE_SCALE.to_bits(),
+            (TENDON_F_TOE / (std::hint::black_box(TENDON_K_TOE).exp() - 1.0)).to_bits()
+        );
     }
 
     #[test]

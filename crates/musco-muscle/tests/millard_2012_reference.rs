@@ -428,7 +428,11 @@ fn calc_derivatives_is_calc_dynamics_bit_for_bit() {
         let ctx = || format!("u={u} a={a} lce={lce} lmt={lmt} vmt={vmt}");
         assert_eq!(lean.status, full.status, "{}", ctx());
         assert!(same(lean.activation_dot, full.activation_dot), "{}", ctx());
-        assert!(same(lean.fiber_length_dot, full.fiber_length_dot), "{}", ctx());
+        assert!(
+            same(lean.fiber_length_dot, full.fiber_length_dot),
+            "{}",
+            ctx()
+        );
         assert!(same(lean.tendon_force, full.tendon_force), "{}", ctx());
         assert!(same(lean.fiber_velocity, full.fiber_velocity), "{}", ctx());
         n += 1;
@@ -456,7 +460,14 @@ fn calc_derivatives_is_calc_dynamics_bit_for_bit() {
             let s = |k: u32| ((i as f64 + 0.5) * (0.618_033_988_749_895 * k as f64)).fract();
             let lce = ofl * (0.2 + 1.8 * s(1));
             let lmt = lce * (0.7 + 0.3 * s(2)) + tsl * (0.97 + 0.1 * s(3));
-            check(m, 1.2 * s(4) - 0.1, 1.2 * s(5) - 0.1, lce, lmt, vmax * (2.0 * s(6) - 1.0));
+            check(
+                m,
+                1.2 * s(4) - 0.1,
+                1.2 * s(5) - 0.1,
+                lce,
+                lmt,
+                vmax * (2.0 * s(6) - 1.0),
+            );
         }
     }
     assert!(n > 8000, "{n}");

@@ -674,3 +674,128 @@ fn validate_names_the_field() {
     };
     assert!(inf_controls.validate().is_ok());
 }
+
+/// `Thelen2003` (constants computed once) and the free functions agree bit
+/// for bit, and `calc_derivatives` is `calc_dynamics`'s fields bit for bit,
+/// on the reference rows and a spread of states (clamped fibres, slack and
+/// stretched tendons, shortening and lengthening).
+#[test]
+fn struct_and_lean_paths_are_calc_dynamics_bit_for_bit() {
+    let params = load_params();
+    let csv = Csv::load("thelen_dynamics.csv");
+    let bits = |o: &Thelen2003Output| {
+        [
+            o.activation,
+            o.activation_dot,
+            o.fiber_length,
+            o.fiber_length_dot,
+            o.fiber_velocity,
+            o.norm_fiber_length,
+            o.norm_fiber_velocity,
+            o.fiber_length_along_tendon,
+            o.fiber_velocity_along_tendon,
+            o.pennation_angle,
+            o.cos_pennation_angle,
+            o.pennation_angular_velocity,
+            o.tendon_length,
+            o.norm_tendon_length,
+            o.tendon_strain,
+            o.tendon_velocity,
+            o.active_force_length,
+            o.passive_force_length,
+            o.force_velocity,
+            o.active_fiber_force,
+            o.passive_fiber_force,
+            o.fiber_force,
+            o.fiber_force_along_tendon,
+            o.tendon_force,
+            o.norm_tendon_force,
+            o.fiber_stiffness,
+            o.fiber_stiffness_along_tendon,
+            o.tendon_stiffness,
+            o.muscle_stiffness,
+        ]
+        .map(f64::to_bits)
+    };
+    let lean_bits = |d: &Thelen2003Derivatives| {
+        [
+            d.activation_dot,
+            d.fiber_length_dot,
+            d.tendon_force,
+            d.fiber_velocity,
+        ]
+        .map(f64::to_bits)
+    };
+    let mut n = 0;
+    let mut check = |p: &Thelen2003Params, e: f64, a: f64, l: f64, lmt: f64, vmt: f64| {
+        let m = Thelen2003::new(*p).unwrap();
+        let free = calc_dynamics(p, e, a, l, lmt, vmt);
+        let ctx = || format!("e={e} a={a} l={l} lmt={lmt} v={vmt}");
+        let full = m.calc_dynamics(e, a, l, lmt, vmt);
+        assert_eq!(bits(&full), bits(&free), "{}", ctx());
+        assert_eq!(full.fiber_state_clamped, free.fiber_state_clamped);
+        let want = [
+            free.activation_dot,
+            free.fiber_length_dot,
+            free.tendon_force,
+            free.fiber_velocity,
+        ]
+        .map(f64::to_bits);
+        assert_eq!(
+            lean_bits(&calc_derivatives(p, e, a, l, lmt, vmt)),
+            want,
+            "{}",
+            ctx()
+        );
+        assert_eq!(
+            lean_bits(&m.calc_derivatives(e, a, l, lmt, vmt)),
+            want,
+            "{}",
+            ctx()
+        );
+        n += 1;
+    };
+    for r in &csv.rows {
+        let (p, _) = &params[csv.str(r, "muscle")];
+        let v = |c: &str| csv.num(r, c);
+        check(
+            p,
+            v("excitation"),
+            v("activation"),
+            v("fiber_length_state"),
+            v("mtu_length"),
+            v("mtu_speed"),
+        );
+    }
+    let mut names: Vec<&String> = params.keys().collect();
+    names.sort();
+    for name in names {
+        let (p, _) = &params[name];
+        let (ofl, tsl) = (p.optimal_fiber_length, p.tendon_slack_length);
+        let vmax = ofl * p.max_contraction_velocity;
+        for i in 0..300 {
+            let s = |k: u32| ((i as f64 + 0.5) * (0.618_033_988_749_895 * k as f64)).fract();
+            let l = ofl * (0.05 + 1.9 * s(1));
+            let lmt = l * (0.7 + 0.3 * s(2)) + tsl * (0.97 + 0.1 * s(3));
+            check(
+                p,
+                1.2 * s(4) - 0.1,
+                1.2 * s(5) - 0.1,
+                l,
+                lmt,
+                vmax * (2.0 * s(6) - 1.0),
+            );
+        }
+    }
+    // Equilibrium through the struct is the free function's.
+    let (p, _) = params.values().next().unwrap();
+    let m = Thelen2003::new(*p).unwrap();
+    for i in 0..50 {
+        let lmt = p.tendon_slack_length + p.optimal_fiber_length * (0.5 + 0.02 * i as f64);
+        assert_eq!(
+            m.calc_equilibrium(0.4, lmt, 0.1),
+            calc_equilibrium(p, 0.4, lmt, 0.1)
+        );
+    }
+    assert!(n > 1000, "{n}");
+}

@@ -381,11 +381,10 @@ impl Segment {
                     let (d, r) = cell.solve(x);
                     let q = &cell.q;
                     let sx = x - cell.xs;
-                    let d0 = cell.ds
-                        + sx * (q[0] + sx * (q[1] + sx * (q[2] + sx * (q[3] + sx * q[4]))));
+                    let d0 =
+                        cell.ds + sx * (q[0] + sx * (q[1] + sx * (q[2] + sx * (q[3] + sx * q[4]))));
                     let exact = exact_u(&px, x, u_c + d);
-                    ok &= r.abs() <= CELL_RESIDUAL_TOL
-                        && (u_c + d0 - exact).abs() <= CELL_SEED_TOL;
+                    ok &= r.abs() <= CELL_RESIDUAL_TOL && (u_c + d0 - exact).abs() <= CELL_SEED_TOL;
                 }
                 cells.push(cell);
             }
@@ -601,11 +600,7 @@ impl SmoothSegmentedFunction {
     /// the seed series). The root reached is the same (to rounding) and
     /// OpenSim's residual check is applied as always. Start with `None`.
     #[inline(always)]
-    pub(crate) fn value_and_slope_warm(
-        &self,
-        x: f64,
-        warm: &mut Option<Warm>,
-    ) -> (f64, f64, f64) {
+    pub(crate) fn value_and_slope_warm(&self, x: f64, warm: &mut Option<Warm>) -> (f64, f64, f64) {
         if x < self.x0 {
             *warm = None;
             return (self.y0 + self.dydx0 * (x - self.x0), self.dydx0, 1.0);
