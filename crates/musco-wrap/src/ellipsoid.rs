@@ -276,36 +276,50 @@ pub(crate) fn segment_clear_of_ellipsoid(dims: V3, p1: V3, p2: V3) -> bool {
 /// search for a point r1 on the ellipsoid, in the plane (vs, vs4), whose
 /// tangent plane contains p1. Unknowns: r1 and the tangent-plane offset d1.
 /// Residuals: plane, ellipsoid, tangent-plane-through-r1, through-p1.
+///
+/// The loop stops at Σe² ≤ 1e-8, far from convergence to rounding level, so
+/// its result is defined by OpenSim's exact iterate sequence; every value
+/// below is computed with OpenSim's operations in OpenSim's order. What is
+/// saved is only repeated work: the centre `m` is the origin (x − 0 = x
+/// exactly), the Jacobian columns that do not change are hoisted, its
+/// ∂e₁/∂r column is the gradient the last residual evaluation computed at
+/// the same r1, its ∂e₂/∂r column is exactly twice that (scaling by 2 is
+/// exact), JᵀJ is symmetric (same products, same order), and
+/// `1 − pcos^100` is exactly 1 when pcos < 0.68 (pcos^100 < 2⁻⁵⁴).
 #[allow(clippy::needless_range_loop)]
 fn calc_tangent_point(p1e: f64, r1: &mut V3, p1: V3, m: V3, a: V3, vs: V3, vs4: f64) {
     if p1e.abs() < 0.0001 {
         *r1 = p1;
         return;
     }
+    debug_assert!(m == ZERO3);
     const MAXIT: u32 = 50;
     const MAXIT2: u32 = 1000;
-    let sq = |x: f64| x * x;
+    let a2 = V3([a[0] * a[0], a[1] * a[1], a[2] * a[2]]);
 
-    let grad = |r: &V3| -> V3 {
-        let mut n = ZERO3;
-        for i in 0..3 {
-            n[i] = 2.0 * (r[i] - m[i]) / sq(a[i]);
-        }
-        n
+    // OpenSim's residuals (with the gradient 2(r − m)/a² they need).
+    let residuals = |r: &V3, d1: f64| -> ([f64; 4], V3) {
+        let nr1 = V3([2.0 * r[0] / a2[0], 2.0 * r[1] / a2[1], 2.0 * r[2] / a2[2]]);
+        let q = V3([r[0] / a[0], r[1] / a[1], r[2] / a[2]]);
+        let e1 = -1.0 + q[0] * q[0] + q[1] * q[1] + q[2] * q[2];
+        ([vs.dot(*r) + vs4, e1, nr1.dot(*r) + d1, nr1.dot(p1) + d1], nr1)
     };
-    let residuals = |r: &V3, d1: f64| -> [f64; 4] {
-        let nr1 = grad(r);
-        let mut e1 = -1.0;
-        for i in 0..3 {
-            e1 += sq((r[i] - m[i]) / a[i]);
+    let ssq_of = |e: &[f64; 4]| e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3];
+    // 2·x exactly as OpenSim's 2(2r − m)/a² = (4r)/a² when no over/underflow
+    // can occur.
+    let twice = |x: f64, r: f64, a2: f64| -> f64 {
+        if x == 0.0 || (x.abs() > 1e-300 && x.abs() < 1e300) {
+            2.0 * x
+        } else {
+            2.0 * (2.0 * r) / a2
         }
-        [vs.dot(*r) + vs4, e1, nr1.dot(*r) + d1, nr1.dot(p1) + d1]
     };
-    let ssq_of = |e: &[f64; 4]| sq(e[0]) + sq(e[1]) + sq(e[2]) + sq(e[3]);
+    let col3 = V3([2.0 * p1[0] / a2[0], 2.0 * p1[1] / a2[1], 2.0 * p1[2] / a2[2]]);
+    let p1m = p1.unit_or_zero();
 
-    let nr1 = grad(r1);
+    let nr1 = V3([2.0 * r1[0] / a2[0], 2.0 * r1[1] / a2[1], 2.0 * r1[2] / a2[2]]);
     let mut d1 = -nr1.dot(*r1);
-    let mut ee = residuals(r1, d1);
+    let (mut ee, mut grad) = residuals(r1, d1);
     let mut ssqo = ssq_of(&ee);
     let mut ssq = ssqo;
     let mut alpha = 0.01;
@@ -317,16 +331,15 @@ fn calc_tangent_point(p1e: f64, r1: &mut V3, p1: V3, m: V3, a: V3, vs: V3, vs4: 
         let mut dedth = [[0.0f64; 4]; 4];
         for i in 0..3 {
             dedth[i][0] = vs[i];
-            dedth[i][1] = 2.0 * (r1[i] - m[i]) / sq(a[i]);
-            dedth[i][2] = 2.0 * (2.0 * r1[i] - m[i]) / sq(a[i]);
-            dedth[i][3] = 2.0 * p1[i] / sq(a[i]);
+            dedth[i][1] = grad[i];
+            dedth[i][2] = twice(grad[i], r1[i], a2[i]);
+            dedth[i][3] = col3[i];
         }
         dedth[3] = [0.0, 0.0, 1.0, 1.0];
 
         let p1r1 = (p1 - *r1).unit_or_zero();
-        let p1m = (p1 - m).unit_or_zero();
         let pcos = p1r1.dot(p1m);
-        let dd = if pcos > 0.1 { 1.0 - pcos.powf(100.0) } else { 1.0 };
+        let dd = if pcos > 0.1 { one_minus_pow100(pcos) } else { 1.0 };
 
         let mut v = [0.0f64; 4];
         for i in 0..4 {
@@ -336,10 +349,13 @@ fn calc_tangent_point(p1e: f64, r1: &mut V3, p1: V3, m: V3, a: V3, vs: V3, vs4: 
         }
         let mut dedth2 = [[0.0f64; 4]; 4];
         for i in 0..4 {
-            for j in 0..4 {
+            for j in i..4 {
+                let mut x = 0.0;
                 for k in 0..4 {
-                    dedth2[i][j] += dedth[i][k] * dedth[j][k];
+                    x += dedth[i][k] * dedth[j][k];
                 }
+                dedth2[i][j] = x;
+                dedth2[j][i] = x;
             }
         }
         let diag = [dedth2[0][0], dedth2[1][1], dedth2[2][2], dedth2[3][3]];
@@ -362,7 +378,7 @@ fn calc_tangent_point(p1e: f64, r1: &mut V3, p1: V3, m: V3, a: V3, vs: V3, vs4: 
                 r1[i] += vt[i];
             }
             d1 += vt[3];
-            ee = residuals(r1, d1);
+            ee = residuals(r1, d1).0;
             ssqo = ssq;
             ssq = ssq_of(&ee);
             alpha *= 4.0;
@@ -379,7 +395,7 @@ fn calc_tangent_point(p1e: f64, r1: &mut V3, p1: V3, m: V3, a: V3, vs: V3, vs4: 
                 r1[i] += vt[i] * fakt;
             }
             d1 += vt[3] * fakt;
-            ee = residuals(r1, d1);
+            ee = residuals(r1, d1).0;
             ssqo = ssq;
             ssq = ssq_of(&ee);
             nit2 += 1;
@@ -389,10 +405,43 @@ fn calc_tangent_point(p1e: f64, r1: &mut V3, p1: V3, m: V3, a: V3, vs: V3, vs4: 
             r1[i] -= vt[i] * fakt;
         }
         d1 -= vt[3] * fakt;
-        ee = residuals(r1, d1);
+        (ee, grad) = residuals(r1, d1);
         ssq = ssq_of(&ee);
         ssqo = ssq;
     }
+}
+
+/// `1 − x^100` with x^100 = libm `pow(x, 100)`, for x > 0.1, bit for bit,
+/// mostly without calling `pow`:
+/// * x < 0.68: x^100 < 1.6e-17 < 2⁻⁵⁴, so 1 − x^100 rounds to exactly 1;
+/// * otherwise y = x^100 by repeated squaring has relative error ≤ 99u
+///   (u = 2⁻⁵³; each squaring doubles the error and adds u), libm's ≤ 1u,
+///   so |y − pow| ≤ 2e-14·y. With d = fl(1 − y) and the exact remainder t
+///   (1 − y = d + t, Fast2Sum), d is also fl(1 − pow) whenever
+///   |t| + 2e-14·y stays below half an ulp of d. Otherwise (and outside
+///   1e-15 ≤ y ≤ 0.25, where d is in [0.75, 1) with half-ulp 2⁻⁵⁴) `pow`
+///   is called.
+#[inline]
+fn one_minus_pow100(x: f64) -> f64 {
+    if x < 0.68 {
+        return 1.0;
+    }
+    let x2 = x * x;
+    let x4 = x2 * x2;
+    let x8 = x4 * x4;
+    let x16 = x8 * x8;
+    let x32 = x16 * x16;
+    let x64 = x32 * x32;
+    let y = x64 * x32 * x4;
+    if (1e-15..=0.25).contains(&y) {
+        let d = 1.0 - y;
+        let t = -y - (d - 1.0); // 1 − y = d + t exactly (Fast2Sum, 1 ≥ y)
+        const HALF_ULP: f64 = 1.0 / (1u64 << 54) as f64;
+        if t.abs() + 4e-14 * y < HALF_ULP {
+            return d;
+        }
+    }
+    1.0 - x.powf(100.0)
 }
 
 /// Output of `CalcDistanceOnEllipsoid` needed by the caller.
@@ -467,6 +516,10 @@ fn distance_on_ellipsoid(
     if let Some(buf) = display.as_deref_mut() {
         buf.push(r1.0);
     }
+    if display.is_none() {
+        let (length, first, last) = arc_polyline(r1, r2, a, a0, ar1, vsy, f2, cc, dphi, n_interior);
+        return Arc { length, n_pts: n_seg + 1, first_interior: first, last_interior: last };
+    }
     let mut length = 0.0;
     let mut prev = r1;
     let mut first = r2;
@@ -496,6 +549,195 @@ fn distance_on_ellipsoid(
         buf.push(r2.0);
     }
     Arc { length, n_pts: n_seg + 1, first_interior: first, last_interior: prev }
+}
+
+/// The polyline part of `CalcDistanceOnEllipsoid` without display output:
+/// the same sample points and the same chord sum in the same order, with the
+/// samples computed [`ARC_LANES`] at a time (vectorisable: every operation
+/// but the sine/cosine is OpenSim's, and the chord lengths are summed
+/// sequentially afterwards). The sines and cosines come from
+/// [`sin_cos_fast`] (≤ ~1 ulp, like libm's but not always the same last
+/// bit), so points may differ from OpenSim's in the last bit and the arc
+/// length by ~1e-16 relative. Returns (length, first and last interior
+/// points).
+#[allow(clippy::too_many_arguments)]
+fn arc_polyline(
+    r1: V3,
+    r2: V3,
+    a: V3,
+    a0: V3,
+    ar1: V3,
+    vsy: V3,
+    f2: V3,
+    cc: f64,
+    dphi: f64,
+    n_interior: usize,
+) -> (f64, V3, V3) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked above).
+            return unsafe { arc_polyline_avx512(r1, r2, a, a0, ar1, vsy, f2, cc, dphi, n_interior) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked above).
+            return unsafe { arc_polyline_avx2(r1, r2, a, a0, ar1, vsy, f2, cc, dphi, n_interior) };
+        }
+    }
+    arc_polyline_portable(r1, r2, a, a0, ar1, vsy, f2, cc, dphi, n_interior)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[allow(clippy::too_many_arguments)]
+fn arc_polyline_avx512(
+    r1: V3,
+    r2: V3,
+    a: V3,
+    a0: V3,
+    ar1: V3,
+    vsy: V3,
+    f2: V3,
+    cc: f64,
+    dphi: f64,
+    n: usize,
+) -> (f64, V3, V3) {
+    arc_polyline_portable(r1, r2, a, a0, ar1, vsy, f2, cc, dphi, n)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn arc_polyline_avx2(
+    r1: V3,
+    r2: V3,
+    a: V3,
+    a0: V3,
+    ar1: V3,
+    vsy: V3,
+    f2: V3,
+    cc: f64,
+    dphi: f64,
+    n: usize,
+) -> (f64, V3, V3) {
+    arc_polyline_portable(r1, r2, a, a0, ar1, vsy, f2, cc, dphi, n)
+}
+
+const ARC_LANES: usize = 8;
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn arc_polyline_portable(
+    r1: V3,
+    r2: V3,
+    a: V3,
+    a0: V3,
+    ar1: V3,
+    vsy: V3,
+    f2: V3,
+    cc: f64,
+    dphi: f64,
+    n_interior: usize,
+) -> (f64, V3, V3) {
+    const L: usize = ARC_LANES;
+    let mut length = 0.0;
+    let mut prev = r1;
+    let mut first = r2;
+    let mut i0 = 0;
+    while i0 < n_interior {
+        let n = L.min(n_interior - i0);
+        let mut px = [0.0f64; L];
+        let mut py = [0.0f64; L];
+        let mut pz = [0.0f64; L];
+        for l in 0..L {
+            let phi = (i0 + l + 1) as f64 * dphi;
+            let (s, c) = sin_cos_fast(phi);
+            let r = ar1 * c + vsy * s;
+            let f1 = V3([r[0] / a[0], r[1] / a[1], r[2] / a[2]]);
+            let aa = f1.dot(f1);
+            let bb = 2.0 * f1.dot(f2);
+            let mu3 = (-bb + (bb * bb - 4.0 * aa * cc).sqrt()) / (2.0 * aa);
+            let sp = a0 + mu3 * r;
+            px[l] = sp[0];
+            py[l] = sp[1];
+            pz[l] = sp[2];
+        }
+        let mut d = [0.0f64; L];
+        for l in 0..L {
+            let (qx, qy, qz) = if l == 0 { (prev[0], prev[1], prev[2]) } else { (px[l - 1], py[l - 1], pz[l - 1]) };
+            let e = V3([px[l] - qx, py[l] - qy, pz[l] - qz]);
+            d[l] = e.norm();
+        }
+        for &dl in &d[..n] {
+            length += dl;
+        }
+        if i0 == 0 {
+            first = V3([px[0], py[0], pz[0]]);
+        }
+        prev = V3([px[n - 1], py[n - 1], pz[n - 1]]);
+        i0 += n;
+    }
+    length += (r2 - prev).norm();
+    (length, first, prev)
+}
+
+/// 1/k! for the Taylor polynomials of [`sin_cos_fast`].
+const INV_FACT: [f64; 20] = {
+    let mut f = [1.0f64; 20];
+    let mut k = 1;
+    let mut p = 1.0f64;
+    while k < 20 {
+        p *= k as f64;
+        f[k] = 1.0 / p;
+        k += 1;
+    }
+    f
+};
+
+/// sin and cos of x (|x| ≲ 100), branch-free (vectorisable): Cody–Waite
+/// reduction by π/2 with a two-part constant, then Taylor polynomials to
+/// degree 17/18 on |r| ≤ π/4 (truncation < 1e-19), Horner in double. Error
+/// ≈ 1 ulp (checked against libm in the tests).
+#[inline(always)]
+pub(crate) fn sin_cos_fast(x: f64) -> (f64, f64) {
+    // π/2 = PIO2_HI + PIO2_LO, PIO2_HI with 33 significant bits so that
+    // k·PIO2_HI is exact for |k| < 2^20.
+    // (π/2 − PIO2_HI − PIO2_LO ≈ −3.5e-27.)
+    const PIO2_HI: f64 = f64::from_bits(0x3FF9_21FB_5440_0000); // 1.5707963267341256
+    const PIO2_LO: f64 = f64::from_bits(0x3DD0_B461_1A62_6331); // 6.077100506506192e-11
+    let k = (x * std::f64::consts::FRAC_2_PI).round();
+    let r = (x - k * PIO2_HI) - k * PIO2_LO;
+    let z = r * r;
+    let f = &INV_FACT;
+    // sin r = r − r³/3! + r⁵/5! − …, cos r = 1 − r²/2! + r⁴/4! − …
+    let ps = f[17] * z - f[15];
+    let ps = ps * z + f[13];
+    let ps = ps * z - f[11];
+    let ps = ps * z + f[9];
+    let ps = ps * z - f[7];
+    let ps = ps * z + f[5];
+    let ps = ps * z - f[3];
+    let sin_r = r + r * z * ps;
+    let pc = -f[18] * z + f[16];
+    let pc = pc * z - f[14];
+    let pc = pc * z + f[12];
+    let pc = pc * z - f[10];
+    let pc = pc * z + f[8];
+    let pc = pc * z - f[6];
+    let pc = pc * z + f[4];
+    let cos_r = 1.0 - z * 0.5 + z * z * pc;
+    // quadrant q = k mod 4
+    let q = k - 4.0 * (k * 0.25).floor();
+    let (s, c) = if q == 0.0 {
+        (sin_r, cos_r)
+    } else if q == 1.0 {
+        (cos_r, -sin_r)
+    } else if q == 2.0 {
+        (-sin_r, -cos_r)
+    } else {
+        (-cos_r, sin_r)
+    };
+    (s, c)
 }
 
 /// `findClosestPoint` (Eberly, Graphics Gems IV): closest point on the
@@ -664,6 +906,9 @@ fn closest_point_to_ellipse(a: f64, b: f64, u: f64, v: f64) -> (f64, f64, f64) {
 /// (SimTK would throw).
 #[allow(clippy::needless_range_loop)]
 fn invert4(m: &[[f64; 4]; 4]) -> [[f64; 4]; 4] {
+    // Row and column interchanges are done with selects over constant
+    // indices (no data-dependent indexing, so the matrix stays in registers
+    // and no branch depends on the pivots); the arithmetic is unchanged.
     const N: usize = 4;
     let mut lu = *m;
     let mut piv = [0usize; N];
@@ -672,21 +917,23 @@ fn invert4(m: &[[f64; 4]; 4]) -> [[f64; 4]; 4] {
         let mut p = j;
         let mut maxv = lu[j][j].abs();
         for i in j + 1..N {
-            if lu[i][j].abs() > maxv {
-                maxv = lu[i][j].abs();
-                p = i;
-            }
+            let bigger = lu[i][j].abs() > maxv;
+            maxv = if bigger { lu[i][j].abs() } else { maxv };
+            p = if bigger { i } else { p };
         }
         piv[j] = p;
-        if p != j {
-            lu.swap(p, j);
+        for i in j + 1..N {
+            let sel = i == p;
+            for k in 0..N {
+                let (x, y) = (lu[j][k], lu[i][k]);
+                lu[j][k] = if sel { y } else { x };
+                lu[i][k] = if sel { x } else { y };
+            }
         }
         let pivot = lu[j][j];
-        if pivot != 0.0 {
-            let rcp = 1.0 / pivot;
-            for i in j + 1..N {
-                lu[i][j] *= rcp;
-            }
+        let rcp = 1.0 / pivot;
+        for i in j + 1..N {
+            lu[i][j] = if pivot != 0.0 { lu[i][j] * rcp } else { lu[i][j] };
         }
         for i in j + 1..N {
             let lij = lu[i][j];
@@ -729,10 +976,12 @@ fn invert4(m: &[[f64; 4]; 4]) -> [[f64; 4]; 4] {
         }
     }
     for j in (0..N).rev() {
-        let p = piv[j];
-        if p != j {
+        for q in j + 1..N {
+            let sel = piv[j] == q;
             for row in lu.iter_mut() {
-                row.swap(j, p);
+                let (x, y) = (row[j], row[q]);
+                row[j] = if sel { y } else { x };
+                row[q] = if sel { x } else { y };
             }
         }
     }
@@ -765,6 +1014,92 @@ mod tests {
         assert_eq!(inv[1][0], 1.0);
         assert_eq!(inv[2][3], 1.0 / 3.0);
         assert_eq!(inv[3][2], 0.5);
+    }
+
+    #[test]
+    fn sin_cos_fast_matches_libm() {
+        let mut worst = 0.0f64;
+        let mut differ = 0;
+        let n = 200_000;
+        for i in 0..=n {
+            let x = -8.0 + 16.0 * i as f64 / n as f64;
+            let (s, c) = sin_cos_fast(x);
+            let (s0, c0) = x.sin_cos();
+            for (a, b) in [(s, s0), (c, c0)] {
+                let ulp = f64::EPSILON * b.abs().max(f64::MIN_POSITIVE);
+                let e = (a - b).abs() / ulp;
+                worst = worst.max(e);
+                if a != b {
+                    differ += 1;
+                }
+            }
+        }
+        println!("sin_cos_fast vs libm: worst {worst:.2} ulp, {differ} of {} values differ", 2 * (n + 1));
+        assert!(worst <= 2.0, "{worst}");
+    }
+
+    /// Bit-identical to the pre-optimisation `invert4` (random SPD-like
+    /// matrices as calcTangentPoint builds them, and general ones that
+    /// need row interchanges).
+    #[test]
+    #[allow(clippy::needless_range_loop)]
+    fn invert4_bit_identical_to_oracle() {
+        let mut seed = 0x0123_4567_89ab_cdefu64;
+        let mut uni = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for case in 0..20_000 {
+            let mut m = [[0.0f64; 4]; 4];
+            for i in 0..4 {
+                for j in 0..4 {
+                    m[i][j] = uni() * 10f64.powi((case % 7) - 3);
+                }
+            }
+            if case % 2 == 0 {
+                // JᵀJ + damping, as in calcTangentPoint
+                let j = m;
+                for i in 0..4 {
+                    for k in 0..4 {
+                        let mut x = 0.0;
+                        for l in 0..4 {
+                            x += j[i][l] * j[k][l];
+                        }
+                        m[i][k] = x;
+                    }
+                    m[i][i] *= 1.01;
+                }
+            }
+            if case % 11 == 0 {
+                m[0][0] = 0.0; // forces an interchange
+            }
+            let a = invert4(&m);
+            let b = crate::oracle::ellipsoid::invert4(&m);
+            for i in 0..4 {
+                for j in 0..4 {
+                    assert_eq!(a[i][j].to_bits(), b[i][j].to_bits(), "case {case}: {m:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn one_minus_pow100_is_exact() {
+        let mut fast = 0;
+        let n = 2_000_000;
+        for i in 0..=n {
+            let x = 0.1 + 0.9 * i as f64 / n as f64;
+            let want = 1.0 - x.powf(100.0);
+            assert_eq!(one_minus_pow100(x).to_bits(), want.to_bits(), "x = {x:e}");
+            if x >= 0.68 {
+                let y = x.powi(100);
+                fast += usize::from((1e-15..=0.25).contains(&y));
+            }
+        }
+        assert!(fast > 0);
+        assert_eq!(one_minus_pow100(1.0).to_bits(), 0.0f64.to_bits());
     }
 
     #[test]

@@ -164,10 +164,11 @@ fn replay(tag: &str, perturb: Option<&mut Rng>, dev: &mut Dev) {
                 let m = &muscles[k];
                 let mut fr = frames.clone();
                 if let Some(rng) = perturb.as_deref_mut() {
-                    for (name, pose) in fr.iter_mut() {
-                        if name != "ground" {
-                            *pose = pose.compose(&small_rotation(rng, 0.05));
-                        }
+                    let mut names: Vec<String> = fr.keys().filter(|n| *n != "ground").cloned().collect();
+                    names.sort();
+                    for name in names {
+                        let pose = fr.get_mut(&name).unwrap();
+                        *pose = pose.compose(&small_rotation(rng, 0.05));
                     }
                 }
                 let (pts, specs, poses) = inputs(m, &fr, &frame_ids);

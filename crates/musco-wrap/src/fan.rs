@@ -226,6 +226,19 @@ mod avx512 {
 
     #[target_feature(enable = "avx512f")]
     pub(super) fn fan_sum(dims: V3, a: V3, r1: V3, r1r2: V3, prev: V3) -> V3 {
+        // Spheroid with b = c (as both arm26 ellipsoids): q = r bit for bit
+        // in every Newton step, so q·r = q², p·r = p·q, … and a²u²·q² is
+        // shared by f and f' (the compiler merges the identical
+        // operations): fewer operations, the same values.
+        if (a[1] * a[1]).to_bits() == (a[2] * a[2]).to_bits() {
+            fan_sum_k::<true>(dims, a, r1, r1r2, prev)
+        } else {
+            fan_sum_k::<false>(dims, a, r1, r1r2, prev)
+        }
+    }
+
+    #[target_feature(enable = "avx512f")]
+    fn fan_sum_k<const BC: bool>(dims: V3, a: V3, r1: V3, r1r2: V3, prev: V3) -> V3 {
         let (ea, eb, ec) = (a[0], a[1], a[2]);
         let (a2, b2, c2) = (ea * ea, eb * eb, ec * ec);
         // Constants of the first Newton step (t = 0 ⇒ p = a², q = b², r = c²),
@@ -314,13 +327,13 @@ mod avx512 {
                 let (va2, vb2, vc2) = (s.splat(a2), s.splat(b2), s.splat(c2));
                 let p: [__m512d; K] = std::array::from_fn(|k| s.add(t[k], va2));
                 let q: [__m512d; K] = std::array::from_fn(|k| s.add(t[k], vb2));
-                let r: [__m512d; K] = std::array::from_fn(|k| s.add(t[k], vc2));
+                let r: [__m512d; K] = if BC { q } else { std::array::from_fn(|k| s.add(t[k], vc2)) };
                 let p2: [__m512d; K] = std::array::from_fn(|k| s.mul(p[k], p[k]));
                 let q2: [__m512d; K] = std::array::from_fn(|k| s.mul(q[k], q[k]));
-                let r2: [__m512d; K] = std::array::from_fn(|k| s.mul(r[k], r[k]));
+                let r2: [__m512d; K] = if BC { q2 } else { std::array::from_fn(|k| s.mul(r[k], r[k])) };
                 let pq: [__m512d; K] = std::array::from_fn(|k| s.mul(p[k], q[k]));
-                let pr: [__m512d; K] = std::array::from_fn(|k| s.mul(p[k], r[k]));
-                let qr: [__m512d; K] = std::array::from_fn(|k| s.mul(q[k], r[k]));
+                let pr: [__m512d; K] = if BC { pq } else { std::array::from_fn(|k| s.mul(p[k], r[k])) };
+                let qr: [__m512d; K] = if BC { q2 } else { std::array::from_fn(|k| s.mul(q[k], r[k])) };
                 // f = p²q²r² − a²u²·q²r² − b²v²·p²r² − c²w²·p²q² (left to right)
                 let f1: [__m512d; K] = std::array::from_fn(|k| s.mul(s.mul(p2[k], q2[k]), r2[k]));
                 let f2: [__m512d; K] = std::array::from_fn(|k| s.mul(s.mul(a2u2[k], q2[k]), r2[k]));
@@ -582,13 +595,16 @@ mod tests {
         };
         let r1 = on(V3([1.0, 0.3, 0.2]));
         let r2 = on(V3([-0.5, 0.8, -0.3]));
-        let n = 20000;
-        let t = std::time::Instant::now();
+        let mut best = f64::INFINITY;
         let mut s = ZERO3;
-        for _ in 0..n {
-            s += fan_sum(dims, a, std::hint::black_box(r1), r2 - r1, ZERO3);
+        for _ in 0..300 {
+            let t = std::time::Instant::now();
+            for _ in 0..20 {
+                s += fan_sum(dims, a, std::hint::black_box(r1), r2 - r1, ZERO3);
+            }
+            best = best.min(t.elapsed().as_secs_f64() * 1e9 / 20.0);
         }
-        println!("fan_sum: {:.1} ns ({s:?})", t.elapsed().as_secs_f64() * 1e9 / n as f64);
+        println!("fan_sum: {best:.1} ns ({s:?})");
         // Newton iterations OpenSim's scalar loop makes for these samples.
         let (a2, b2, c2) = (a[0] * a[0], a[1] * a[1], a[2] * a[2]);
         let mut its = 0;

@@ -634,7 +634,7 @@ fn closest_point_to_ellipse(a: f64, b: f64, u: f64, v: f64) -> (f64, f64, f64) {
 /// SimTK's `Mat44::invert()` uses). A singular matrix yields inf/NaN
 /// (SimTK would throw).
 #[allow(clippy::needless_range_loop)]
-fn invert4(m: &[[f64; 4]; 4]) -> [[f64; 4]; 4] {
+pub(crate) fn invert4(m: &[[f64; 4]; 4]) -> [[f64; 4]; 4] {
     const N: usize = 4;
     let mut lu = *m;
     let mut piv = [0usize; N];

@@ -4,7 +4,7 @@
 #![allow(dead_code, clippy::all)]
 
 mod cylinder;
-mod ellipsoid;
+pub(crate) mod ellipsoid;
 pub mod path;
 mod sphere;
 mod vec3;
