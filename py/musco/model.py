@@ -28,6 +28,20 @@ def _native_module() -> Any:
     return _native
 
 
+def _platform_tuple(p: Mapping[str, Any] | None) -> tuple[list[float], float, float, float, float] | None:
+    if p is None:
+        return None
+    known = {"direction", "distance", "duration", "peak_velocity", "start"}
+    unknown = set(p) - known
+    if unknown:
+        raise ValueError(f"platform: unknown keys {sorted(unknown)} (known: {sorted(known)})")
+    try:
+        d = [float(x) for x in p["direction"]]
+        return d, float(p["distance"]), float(p["duration"]), float(p["peak_velocity"]), float(p.get("start", 0.0))
+    except KeyError as e:
+        raise ValueError(f"platform: missing key {e}") from None
+
+
 def native_available() -> bool:
     """True when the Rust engine ``musco._native`` can be imported."""
     try:
@@ -55,12 +69,18 @@ class Result:
         *,
         model_name: str = "musco",
         wall_time: float | None = None,
+        outputs: np.ndarray | None = None,
+        output_names: Sequence[str] = (),
     ) -> None:
         self.time = np.asarray(time, dtype=float)
         self.states = np.asarray(states, dtype=float).reshape(self.time.shape[0], len(names))
         self.names = list(names)
         self.model_name = model_name
         self.wall_time = wall_time
+        #: derived outputs (centre of mass, ground reaction forces, ...), (n, len(output_names))
+        self.output_names = list(output_names)
+        self.outputs = (np.zeros((self.time.shape[0], 0)) if outputs is None
+                        else np.asarray(outputs, dtype=float).reshape(self.time.shape[0], len(self.output_names)))
         self._index = {n: i for i, n in enumerate(self.names)}
 
     def __len__(self) -> int:
@@ -93,6 +113,8 @@ class Result:
         raise KeyError(f"no state {name!r} in result (states: {', '.join(self.names[:6])}, ...)")
 
     def __getitem__(self, name: str) -> np.ndarray:
+        if name in self.output_names and name not in self._index:
+            return self.outputs[:, self.output_names.index(name)]
         return self.states[:, self.index(name)]
 
     def to_dict(self) -> dict[str, np.ndarray]:
@@ -172,12 +194,22 @@ class Model:
         report_interval: float = 0.01,
         t_start: float = 0.0,
         initial: Mapping[str, float] | None = None,
+        contact_mode: str = "independent",
+        platform: Mapping[str, Any] | None = None,
     ) -> Result:
         """Forward simulation from the default pose with equilibrated muscles.
 
         ``controls``: a controls source (see :mod:`musco.controls`); ``None`` is all zero.
         ``initial`` overrides the default state: ``{coordinate: value}`` [rad or m] and
         ``{"<coordinate>/speed": speed}``; muscles are equilibrated at that state.
+        ``contact_mode``: ``"independent"`` (every contact on its own, the default) or
+        ``"opensim"`` (reproduce Simbody's HuntCrossleyForce loop, which drops the
+        remaining contacts of a force when one has a non-positive normal force).
+        ``platform``: a translating support surface under the contact half-spaces fixed
+        to ground: ``{"direction": (x, y, z), "distance": m, "duration": s,
+        "peak_velocity": m/s, "start": s}`` (smooth ramp).
+        The result's ``outputs`` hold the centre of mass (``com.pos.*``, ``com.vel.*``)
+        and, with contact, ``grf.<r|l>.*``, ``cop.<r|l>.*`` and ``platform.pos.*``.
         Reports every state at ``t_start, t_start + report_interval, ..., t_end``.
         Raises :class:`musco.SimulationError` (with the partial result) if the
         integration fails.
@@ -193,8 +225,9 @@ class Model:
         t0 = _time.perf_counter()
         try:
             q0, u0 = self._initial_state(initial)
-            t, y = self._native.simulate(times, matrix, t_end, accuracy, report_interval, t_start,
-                                         q0=q0, u0=u0)
+            t, y, out_names, out = self._native.simulate(times, matrix, t_end, accuracy, report_interval,
+                                                         t_start, q0=q0, u0=u0, contact_mode=contact_mode,
+                                                         platform=_platform_tuple(platform))
         except native.SimulationError as e:
             partial = Result(
                 np.asarray(getattr(e, "time", np.zeros(0)), dtype=float),
@@ -204,7 +237,8 @@ class Model:
             )
             raise SimulationError(f"{self.name}: {e}", partial) from e
         wall = _time.perf_counter() - t0
-        return Result(np.asarray(t), np.asarray(y), names, model_name=self.name, wall_time=wall)
+        return Result(np.asarray(t), np.asarray(y), names, model_name=self.name, wall_time=wall,
+                      outputs=np.asarray(out), output_names=list(out_names))
 
     def _initial_state(self, initial: Mapping[str, float] | None) -> tuple[np.ndarray | None, np.ndarray | None]:
         if not initial:

@@ -27,14 +27,14 @@ pub fn has_fiber_state(model: &Model, m: usize) -> bool {
 pub fn muscle_dynamics(model: &Model, data: &mut Data, m: usize, excitation: f64) {
     match &model.muscles[m].model {
         MuscleModel::Thelen2003(p) => {
-            let o = thelen_2003::calc_dynamics(p, excitation, data.activation[m], data.fiber_length[m], data.mtu_length[m], data.mtu_speed[m]);
+            let o = thelen_2003::calc_derivatives(p, excitation, data.activation[m], data.fiber_length[m], data.mtu_length[m], data.mtu_speed[m]);
             data.tendon_force[m] = o.tendon_force;
             data.fiber_velocity[m] = o.fiber_velocity;
             data.activation_dot[m] = o.activation_dot;
             data.fiber_length_dot[m] = o.fiber_length_dot;
         }
         MuscleModel::Millard2012(mm) => {
-            let o = mm.calc_dynamics(excitation, data.activation[m], data.fiber_length[m], data.mtu_length[m], data.mtu_speed[m]);
+            let o = mm.calc_derivatives(excitation, data.activation[m], data.fiber_length[m], data.mtu_length[m], data.mtu_speed[m]);
             data.tendon_force[m] = o.tendon_force;
             data.fiber_velocity[m] = o.fiber_velocity;
             data.activation_dot[m] = o.activation_dot;

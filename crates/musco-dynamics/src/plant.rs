@@ -332,6 +332,51 @@ pub struct Trajectory {
     pub time: Vec<f64>,
     /// row-major, time.len() × names.len()
     pub states: Vec<f64>,
+    /// names of the derived outputs (see [`output_names`])
+    pub output_names: Vec<String>,
+    /// row-major, time.len() × output_names.len()
+    pub outputs: Vec<f64>,
+}
+
+/// Derived outputs reported with the states: whole-body centre of mass
+/// position and velocity, and, when the model has contact, ground reaction
+/// force and centre of pressure of each foot (`r`, `l`) and the platform
+/// position. SI units, ground frame.
+pub fn output_names(model: &Model) -> Vec<String> {
+    let mut n: Vec<String> = Vec::new();
+    for g in ["com.pos", "com.vel"] {
+        for a in ["x", "y", "z"] {
+            n.push(format!("{g}.{a}"));
+        }
+    }
+    if !model.contact_forces.is_empty() {
+        for side in ["r", "l"] {
+            for g in ["grf", "cop"] {
+                for a in ["x", "y", "z"] {
+                    n.push(format!("{g}.{side}.{a}"));
+                }
+            }
+        }
+        for a in ["x", "y", "z"] {
+            n.push(format!("platform.pos.{a}"));
+        }
+    }
+    n
+}
+
+/// Appends the derived outputs at the plant's current (realized) state.
+fn push_outputs(plant: &Plant, out: &mut Vec<f64>) {
+    let (p, v) = crate::com::center_of_mass(&plant.model, &plant.data);
+    out.extend_from_slice(&p.0);
+    out.extend_from_slice(&v.0);
+    if !plant.model.contact_forces.is_empty() {
+        for side in ['r', 'l'] {
+            let (f, cop) = crate::contact::ground_reaction(&plant.model, &plant.data, side);
+            out.extend_from_slice(&f.0);
+            out.extend_from_slice(&cop.0);
+        }
+        out.extend_from_slice(&plant.data.platform_pos.0);
+    }
 }
 
 /// A failed simulation with everything computed up to the failure.
@@ -396,17 +441,25 @@ pub fn simulate(model: Arc<Model>, controls: ControlTable, opts: &SimulateOption
     }
     let order = plant.layout.opensim_order();
     let all_names = plant.layout.names(&model);
-    let mut traj = Trajectory { names: order.iter().map(|&i| all_names[i].clone()).collect(), ..Default::default() };
+    let mut traj = Trajectory { names: order.iter().map(|&i| all_names[i].clone()).collect(), output_names: output_names(&model), ..Default::default() };
     if let Err(e) = plant.equilibrate() {
         return Err(fail(e, traj));
     }
     let n_reports = ((opts.t_end - opts.t_start) / opts.report_interval + 1e-9).floor() as usize;
-    let record = |plant: &mut Plant, traj: &mut Trajectory| {
+    let record = |plant: &mut Plant, traj: &mut Trajectory| -> Result<(), SimulationError> {
+        // After a step, `data` already holds the evaluation at the new state.
+        if !plant.integrator.f0_valid {
+            plant.realize()?;
+        }
         traj.time.push(plant.data.t);
         let y = plant.state();
         traj.states.extend(order.iter().map(|&i| y[i]));
+        push_outputs(plant, &mut traj.outputs);
+        Ok(())
     };
-    record(&mut plant, &mut traj);
+    if let Err(e) = record(&mut plant, &mut traj) {
+        return Err(fail(e, traj));
+    }
     for k in 1..=n_reports + 1 {
         let t = if k <= n_reports { opts.t_start + k as f64 * opts.report_interval } else { opts.t_end };
         if k > n_reports && (opts.t_end - traj.time.last().copied().unwrap_or(opts.t_start)).abs() < 1e-12 {
@@ -416,7 +469,9 @@ pub fn simulate(model: Arc<Model>, controls: ControlTable, opts: &SimulateOption
         if let Err(e) = plant.advance_to(t) {
             return Err(fail(e, traj));
         }
-        record(&mut plant, &mut traj);
+        if let Err(e) = record(&mut plant, &mut traj) {
+            return Err(fail(e, traj));
+        }
     }
     Ok(traj)
 }

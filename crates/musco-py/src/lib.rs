@@ -34,6 +34,9 @@ fn model_error(py: Python<'_>, e: &ModelError) -> PyErr {
     err
 }
 
+/// (time, states, output names, outputs) of a simulation.
+type SimOut<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>, Vec<String>, Bound<'py, PyArray2<f64>>);
+
 /// A musculoskeletal model loaded from an OpenSim `.osim` file.
 #[pyclass(name = "NativeModel", module = "musco._native", frozen)]
 struct NativeModel {
@@ -103,7 +106,9 @@ impl NativeModel {
     }
 
     /// Forward simulation from the default pose with equilibrated muscles.
-    /// Returns (time, states) with states in `state_names` order.
+    /// Returns (time, states, output_names, outputs): states in
+    /// `state_names` order; outputs are the centre of mass and, with
+    /// contact, ground reaction force and centre of pressure per foot.
     #[pyo3(signature = (times, controls, t_end, accuracy, report_interval, t_start = 0.0, max_step = f64::INFINITY, q0 = None, u0 = None, contact_mode = "independent", platform = None))]
     #[allow(clippy::too_many_arguments)]
     fn simulate<'py>(
@@ -120,7 +125,7 @@ impl NativeModel {
         u0: Option<PyReadonlyArray1<'py, f64>>,
         contact_mode: &str,
         platform: Option<(Vec<f64>, f64, f64, f64, f64)>,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+    ) -> PyResult<SimOut<'py>> {
         let contact_loop_mode = parse_contact_mode(contact_mode)?;
         let platform = match platform {
             None => None,
@@ -169,12 +174,14 @@ impl NativeModel {
         opts.integrator.validate().map_err(PyValueError::new_err)?;
         let model = self.model.clone();
         let r = py.detach(move || guarded("simulate", || simulate(model, table, &opts)))?;
-        let to_arrays = |traj: musco_dynamics::Trajectory| -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+        let to_arrays = |traj: musco_dynamics::Trajectory| -> PyResult<SimOut<'py>> {
             let n = traj.time.len();
             let ns = traj.names.len();
+            let no = traj.output_names.len();
             let t = traj.time.into_pyarray(py);
             let s = traj.states.into_pyarray(py).reshape([n, ns])?;
-            Ok((t, s))
+            let o = traj.outputs.into_pyarray(py).reshape([n, no])?;
+            Ok((t, s, traj.output_names, o))
         };
         match r {
             Ok(traj) => to_arrays(traj),
@@ -185,11 +192,13 @@ impl NativeModel {
                     SimulationError::Equilibrium { .. } => "equilibrium",
                     _ => "integration",
                 };
-                let (t, s) = to_arrays(partial.trajectory)?;
+                let (t, s, on, o) = to_arrays(partial.trajectory)?;
                 let err = MuscoSimulationError::new_err(msg);
                 let v = err.value(py);
                 v.setattr("time", t)?;
                 v.setattr("states", s)?;
+                v.setattr("output_names", on)?;
+                v.setattr("outputs", o)?;
                 v.setattr("kind", kind)?;
                 Err(err)
             }
