@@ -7,8 +7,8 @@
 //! with six control points per coordinate. Evaluating `y(x)` means finding the
 //! segment whose x-range holds `x` (first segment `i` with
 //! `X_i[0] <= x < X_i[5]`, or the last segment when `x` equals its end), then
-//! solving `x_i(u) = x` for `u` by Newton's method to the absolute tolerance
-//! `100·ε` that OpenSim uses, and evaluating `y`, `dy/dx = y'/x'` and
+//! solving `x_i(u) = x` for `u` to the absolute tolerance `100·ε` that
+//! OpenSim uses, and evaluating `y`, `dy/dx = y'/x'` and
 //! `d²y/dx² = (y''x' − y'x'')/x'³` at that `u`.
 //!
 //! Outside `[x0, x1]` the curve is the line through the end point with the end
@@ -29,16 +29,25 @@
 //! must pass OpenSim's tolerance; otherwise (never seen with the cells the
 //! construction chooses) OpenSim's Newton iteration takes over from that
 //! point, with a bracketed Newton/bisection as the last resort. The cell
-//! count per segment is refined at construction until, at 9 test points per
-//! cell, the solve lands within `1e-15` of `x`; so the result is the root to
+//! count per segment is refined at construction (typically 8 to 64 cells)
+//! until, at 9 test points per cell, the solve lands within `1e-15` of `x`
+//! with a seed within `1e-5` of the root; so the result is the root to
 //! rounding, where OpenSim's (and musco's earlier) Newton stops may leave
 //! `|x(u) − x|` up to `100·ε` — a difference of up to `100·ε·|dy/dx|` in the
-//! value (and `100·ε·|d²y/dx²|` in the slope) between the two.
+//! value (and `100·ε·|d²y/dx²|` in the slope) between the two. (Against a
+//! 40-digit evaluation of the default and custom curves of the reference
+//! models, the value error, scaled by `max(|y|, 1)`, is at most 1e-14 here
+//! and 7e-13 with the earlier spline-seeded Newton; slope 6e-13 vs 2e-11;
+//! second derivative 3e-12 vs 7e-8.) The end cells are expanded about the
+//! segment ends, so `y(X[0]) = Y[0]` and `y(X[5]) = Y[5]` exactly.
+//! `SmoothSegmentedFunction::value_and_slope_warm` (crate-private) serves
+//! an outer Newton iteration: it seeds each inversion from the previous
+//! iterate's solution.
 //!
 //! Second derivatives close to a segment end can differ from OpenSim's by
 //! ~1e-9 there (OpenSim's expanded power form loses digits at the far end of
 //! the segment; the local expansions used here do not). Evaluation never
-//! allocates.
+//! allocates; a curve holds ~100–200 cells of 160 bytes.
 
 /// `SimTK::Eps`.
 pub(crate) const EPS: f64 = f64::EPSILON;
@@ -372,21 +381,21 @@ impl Segment {
                     u
                 };
                 let cell = Cell::new(&px, &py, u_c, u);
-                for i in 0..=8 {
+                // With the residual within 1e-15 the Halley step has found
+                // the root, which measures the seed's error.
+                ok = (0..=8).all(|i| {
                     let x = if k + 1 == count && i == 8 {
                         xb
                     } else {
                         xa + (k as f64 + i as f64 / 8.0) * h
                     };
                     let (d, r) = cell.solve(x);
-                    let q = &cell.q;
-                    let sx = x - cell.xs;
-                    let d0 =
-                        cell.ds + sx * (q[0] + sx * (q[1] + sx * (q[2] + sx * (q[3] + sx * q[4]))));
-                    let exact = exact_u(&px, x, u_c + d);
-                    ok &= r.abs() <= CELL_RESIDUAL_TOL && (u_c + d0 - exact).abs() <= CELL_SEED_TOL;
-                }
+                    r.abs() <= CELL_RESIDUAL_TOL && (cell.seed(x) - d).abs() <= CELL_SEED_TOL
+                });
                 cells.push(cell);
+                if !ok && count < CELLS_MAX {
+                    break;
+                }
             }
             if ok || count >= CELLS_MAX {
                 return Ok(Segment {
