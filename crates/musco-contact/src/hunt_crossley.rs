@@ -2,7 +2,7 @@
 //! by `OpenSim::HuntCrossleyForce`). See the crate docs for the equations.
 
 use crate::math::{add, col, cross, div, dot, mul, mul_t, neg, norm_sqr, scale, sub};
-use crate::{check_finite_nonneg, check_positive, ContactForce, ContactStatus, Placement};
+use crate::{check_finite_nonneg, check_positive, BodyMotion, ContactForce, ContactStatus, Placement, Vec3};
 
 /// Material of one contact geometry, as in one
 /// `OpenSim::HuntCrossleyForce::ContactParameters` (which assigns these values
@@ -126,11 +126,13 @@ impl HuntCrossleyContact {
         }
     }
 
-    /// Sphere radius (m).
+    /// Sphere radius (m); for a sphere–sphere pair of a
+    /// [`crate::HuntCrossleySet`], the effective radius `r1·r2/(r1 + r2)`.
     pub fn radius(&self) -> f64 {
         self.radius
     }
-    /// The half-space's share `s1` of the deformation (0 = rigid half-space).
+    /// The half-space's (surface 1's) share `s1` of the deformation (0 =
+    /// rigid half-space).
     pub fn halfspace_share(&self) -> f64 {
         self.s1
     }
@@ -175,34 +177,50 @@ pub fn calc_hunt_crossley(contact: &HuntCrossleyContact, halfspace: &Placement, 
     let r_h = &halfspace.pose.rotation;
     let o_h = halfspace.pose.origin;
     let centre = sphere.pose.origin;
-    let radius = contact.radius;
 
     // Sphere centre in the half-space frame: (~X_GH)·p.
     let local = mul_t(r_h, sub(centre, o_h));
-    let depth = radius + local[0];
+    let depth = contact.radius + local[0];
     // Outward normal of the half-space: R·(−1, 0, 0).
     let normal = neg(col(r_h, 0));
     // Midway between the plane (x = 0) and the deepest sphere point (x = depth).
     let geometric = add(mul(r_h, [depth / 2.0, local[1], local[2]]), o_h);
 
-    let mut out = ContactForce::separated(depth, normal, geometric);
     // Simbody: `if (depth > 0)` (a NaN depth is no contact).
     if depth <= 0.0 || depth.is_nan() {
-        return out;
+        return ContactForce::separated(depth, normal, geometric);
     }
+    apply_law(contact, depth, normal, geometric, &halfspace.body, &sphere.body)
+}
 
-    // Shift by the stiffness ratio: distance depth·s1 into the half-space.
+/// The loop body of `HuntCrossleyForceImpl::calcForce` for one
+/// `PointContact` (surface 1 on `body1`, surface 2 on `body2`) with
+/// `depth > 0`, unit `normal` from surface 1 to surface 2 and the detector's
+/// contact location `geometric`; the effective radius of curvature is
+/// `contact.radius`. The force is applied to surface 2 (`force_on_sphere`),
+/// its opposite to surface 1 (`force_on_halfspace`).
+pub(crate) fn apply_law(
+    contact: &HuntCrossleyContact,
+    depth: f64,
+    normal: Vec3,
+    geometric: Vec3,
+    body1: &BodyMotion,
+    body2: &BodyMotion,
+) -> ContactForce {
+    let mut out = ContactForce::separated(depth, normal, geometric);
+
+    // Shift by the stiffness ratio: distance depth·s1 into surface 1.
     let point = add(geometric, scale(depth * (0.5 - contact.s1), normal));
     out.point = point;
 
     // Hertz force and potential energy.
     let k = contact.k;
-    let f_hertz = (4.0 / 3.0) * k * depth * (radius * k * depth).sqrt();
+    let f_hertz = (4.0 / 3.0) * k * depth * (contact.radius * k * depth).sqrt();
     out.potential_energy = (2.0 / 5.0) * f_hertz * depth;
 
-    // v = v1 − v2: half-space station minus sphere station, both at `point`.
-    let v1 = halfspace.body.station_velocity(point);
-    let v2 = sphere.body.station_velocity(point);
+    // v = v1 − v2: surface 1's station minus surface 2's, both at `point`.
+    let v1 = body1.station_velocity(point);
+    let v2 = body2.station_velocity(point);
     let v = sub(v1, v2);
     let vnormal = dot(v, normal);
     let vtangent = sub(v, scale(vnormal, normal));
@@ -228,11 +246,11 @@ pub fn calc_hunt_crossley(contact: &HuntCrossleyContact, halfspace: &Placement, 
         force = add(force, friction);
     }
 
-    // Body 2 (sphere) gets +force, body 1 (half-space) gets −force, both at
-    // `point`; torques about each body's origin.
+    // Body 2 gets +force, body 1 gets −force, both at `point`; torques about
+    // each body's origin.
     out.force_on_sphere = force;
-    out.torque_on_sphere = cross(sub(point, sphere.body.origin), force);
+    out.torque_on_sphere = cross(sub(point, body2.origin), force);
     out.force_on_halfspace = neg(force);
-    out.torque_on_halfspace = cross(sub(point, halfspace.body.origin), neg(force));
+    out.torque_on_halfspace = cross(sub(point, body1.origin), neg(force));
     out
 }

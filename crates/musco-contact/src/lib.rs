@@ -1,12 +1,12 @@
-//! # musco-contact — sphere–half-space contact exactly as OpenSim 4.6 computes it
+//! # musco-contact — sphere contact exactly as OpenSim 4.6 computes it
 //!
 //! Pure functions, `std` only, no allocation per evaluation. Two force laws:
 //!
 //! * [`calc_hunt_crossley`] — `OpenSim::HuntCrossleyForce`, which builds a
 //!   `SimTK::HuntCrossleyForce` over a `SimTK::GeneralContactSubsystem`
 //!   contact set; [`HuntCrossleySet`] reproduces a whole force element with
-//!   several geometries (contact order and the early return, see
-//!   [`ContactLoopMode`]).
+//!   several geometries: half-space × sphere and sphere × sphere contacts,
+//!   their order and the early return (see [`ContactLoopMode`]).
 //! * [`calc_smooth_sphere_halfspace`] — `OpenSim::SmoothSphereHalfSpaceForce`
 //!   → `SimTK::SmoothSphereHalfSpaceForce` (Serrancolí et al. 2019), the smooth
 //!   variant used for optimisation.
@@ -43,7 +43,11 @@
 //! half-space at the contact point; `normal_force` is the scalar force on
 //! the sphere along `normal`; `friction_force` is the tangential force on the
 //! sphere; the sphere gets `force_on_sphere` and the half-space the opposite,
-//! both applied at `point`.
+//! both applied at `point`. For a **sphere–sphere** contact of a
+//! [`HuntCrossleySet`] read "half-space" as Simbody's surface 1
+//! ([`ContactPair::halfspace`]) and "sphere" as surface 2
+//! ([`ContactPair::sphere`]): `normal` points from centre 1 to centre 2 and
+//! `force_on_sphere` acts on surface 2's body.
 //!
 //! ## Hunt–Crossley (`Simbody/src/HuntCrossleyForce.cpp`, `HuntCrossleyForceImpl.h`)
 //!
@@ -58,6 +62,26 @@
 //! p0    = X_GP·(depth/2, l.y, l.z)      midway between plane and deepest sphere point
 //! ```
 //! `PointContact` radius = `r` (the half-space is flat), so `R_eff = r`.
+//!
+//! **Sphere–sphere** (`SphereSphere::processObjects`, same file; surface 1 is
+//! the sphere met first by the sweep below, centres `c1`, `c2`, radii `r1`,
+//! `r2`):
+//!
+//! ```text
+//! d     = c2 − c1,  dist = |d|          dist = 0: no contact
+//! depth = r1 + r2 − dist                contact iff depth > 0
+//! n     = d/dist                        from surface 1 to surface 2
+//! p0    = c1 + (r1 − depth/2)·n         middle of the overlap
+//! R_eff = r1·r2/(r1 + r2)
+//! ```
+//! After that the contact is treated exactly like a half-space one (the
+//! materials, the shift of `p0` by the stiffness share, the force law and
+//! the early return below), with 1 and 2 as above. Neither
+//! `GeneralContactSubsystem` nor `HuntCrossleyForceImpl` skips two
+//! geometries on the same mobilized body: such a pair is a contact (its
+//! relative velocity is exactly 0, so `f = fH`; the two forces cancel on that
+//! body) and, with a zero-stiffness geometry (`f = 0`), it triggers the
+//! early return.
 //!
 //! **Materials.** Each geometry carries `(k, c, μs, μd, μv)` from the
 //! `ContactParameters` that lists it (`HuntCrossleyForce::extendAddToSystem`
@@ -94,20 +118,26 @@
 //! when one has `f ≤ 0`, executes `return` — not `continue`. That contact and
 //! **every later contact of the same force element** apply no force in that
 //! evaluation (earlier ones keep theirs). With `k > 0`, `f ≤ 0` happens
-//! exactly when an overlapping sphere separates fast enough:
+//! exactly when two overlapping geometries separate fast enough:
 //! `vn ≤ −2/(3c)` ([`HuntCrossleyContact::separation_speed_limit`]); also
 //! when the effective stiffness is 0 (one geometry's `stiffness` = 0, e.g.
 //! OpenSim's default `ContactParameters`) or `fH` underflows to 0. Pairs
 //! that do not overlap are not contacts and cannot trigger it. Which
 //! contacts are "later" follows Simbody's contact list, built by the
 //! sweep-and-prune in `GeneralContactSubsystem::realizeSubsystemDynamicsImpl`:
-//! geometries sorted by `centre[axis] − bounding radius` along the axis of
-//! largest spread of the bounding-sphere centres; half-spaces (infinite
-//! bounding sphere) come first, so the list is: for each half-space, the
-//! spheres in increasing `centre[axis] − r` ([`HuntCrossleySet::simbody_order`]).
-//! The result therefore depends on where the spheres are, e.g. a heel sphere
-//! lifting off quickly can switch off the toe spheres behind it along the
-//! sort axis.
+//! geometries sorted by `start = centre[axis] − bounding radius` along the
+//! axis of largest spread of the bounding-sphere centres
+//! ([`HuntCrossleySet::simbody_order`]); then for each geometry `i` in that
+//! order, each later `j` while `start_j ≤ end_i = centre_i[axis] + r_i`
+//! whose bounding spheres touch (`|c_i − c_j|² ≤ (r_i + r_j)²`) is passed
+//! to the detector with `i` as surface 1. Half-spaces (bounding radius ∞)
+//! sort first and reach everything, so the list is: for each half-space,
+//! the overlapping spheres in increasing `start`; then the sphere–sphere
+//! contacts, ordered by their surface 1 in increasing `start`, then by
+//! surface 2. The result therefore depends on where the spheres are, e.g. a
+//! heel sphere lifting off quickly can switch off the toe spheres behind it
+//! along the sort axis, and any half-space contact with `f ≤ 0` switches
+//! off every sphere–sphere contact.
 //!
 //! [`ContactLoopMode::OpenSim`] reproduces this; [`ContactLoopMode::Independent`]
 //! (the default) evaluates every contact on its own, which is the physically
@@ -139,9 +169,8 @@
 //!
 //! ## Not covered
 //!
-//! Sphere–sphere pairs inside one `HuntCrossleyForce` (Simbody evaluates them
-//! after all half-space contacts), meshes/`ElasticFoundationForce`,
-//! ellipsoids, and potential energy bookkeeping beyond the per-contact value.
+//! Meshes/`ElasticFoundationForce`, ellipsoids, and potential energy
+//! bookkeeping beyond the per-contact value.
 //! Simbody's `ContactTrackerSubsystem`/`CompliantContactSubsystem` (and its
 //! `HuntCrossleyContact`) are a different contact pipeline that OpenSim 4.6
 //! does not use; OpenSim's `HuntCrossleyForce` goes through
@@ -153,7 +182,7 @@ mod set;
 mod smooth;
 
 pub use hunt_crossley::{calc_hunt_crossley, HuntCrossleyContact, HuntCrossleyMaterial, HuntCrossleyParams};
-pub use set::{ContactLoopMode, ContactPair, HuntCrossleySet, SetScratch, SetSummary, SetSurface, SurfaceShape};
+pub use set::{ContactLoopMode, ContactPair, HuntCrossleySet, PairKind, SetScratch, SetSummary, SetSurface, SurfaceShape};
 pub use smooth::{calc_smooth_sphere_halfspace, SmoothContact, SmoothContactParams};
 
 use math::{add, cross, mul, sub};
@@ -263,7 +292,9 @@ pub enum ContactStatus {
     Active,
 }
 
-/// Result of one sphere–half-space evaluation (see the crate docs for signs).
+/// Result of one contact evaluation (see the crate docs for signs). For a
+/// sphere–sphere contact "half-space" means surface 1 and "sphere" surface 2
+/// ([`ContactPair`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactForce {
     /// Outcome.

@@ -2,8 +2,8 @@
 //! contact list (`GeneralContactSubsystem`) and the loop of
 //! `HuntCrossleyForceImpl::calcForce`, with its early return.
 
-use crate::hunt_crossley::{calc_hunt_crossley, HuntCrossleyContact, HuntCrossleyMaterial, HuntCrossleyParams};
-use crate::math::{add, sub};
+use crate::hunt_crossley::{apply_law, calc_hunt_crossley, HuntCrossleyContact, HuntCrossleyMaterial, HuntCrossleyParams};
+use crate::math::{add, div, norm_sqr, scale, sub};
 use crate::{check_positive, ContactForce, ContactStatus, Placement};
 
 /// How the contacts of one force element are evaluated.
@@ -41,19 +41,64 @@ pub struct SetSurface {
     pub material: HuntCrossleyMaterial,
 }
 
-/// Identifies one contact pair by positions in the surface list.
+/// Which two shapes a [`ContactPair`] joins.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum PairKind {
+    /// A half-space (surface 1) and a sphere (surface 2).
+    #[default]
+    HalfSpaceSphere,
+    /// Two spheres (`CollisionDetectionAlgorithm::SphereSphere`).
+    SphereSphere,
+}
+
+/// Identifies one contact by positions in the surface list, as Simbody's
+/// `PointContact` does with `getSurface1()` / `getSurface2()`.
+///
+/// * Half-space × sphere: `halfspace` is the half-space, `sphere` the sphere.
+/// * Sphere × sphere ([`PairKind::SphereSphere`]): `halfspace` is Simbody's
+///   surface 1 and `sphere` its surface 2 (see
+///   [`HuntCrossleySet::evaluate`] for which is which). The
+///   [`ContactForce`] reported with it then reads with "half-space" =
+///   surface 1 and "sphere" = surface 2: `normal` points from the centre of
+///   surface 1 to that of surface 2, `force_on_sphere` acts on surface 2's
+///   body and `force_on_halfspace` (its negative) on surface 1's, both at
+///   `point`.
+///
+/// In both cases: apply `force_on_sphere` to the body of geometry `sphere`
+/// and `−force_on_sphere` to the body of geometry `halfspace`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ContactPair {
-    /// Index of the half-space.
+    /// Index of the half-space, or of surface 1 of a sphere–sphere contact.
     pub halfspace: usize,
-    /// Index of the sphere.
+    /// Index of the sphere, or of surface 2 of a sphere–sphere contact.
     pub sphere: usize,
+    /// The two shapes.
+    pub kind: PairKind,
+}
+
+impl ContactPair {
+    /// True for a sphere–sphere contact.
+    #[inline]
+    pub fn is_sphere_sphere(&self) -> bool {
+        self.kind == PairKind::SphereSphere
+    }
+    /// Simbody's surface 1 (the half-space of a half-space × sphere contact).
+    #[inline]
+    pub fn surface1(&self) -> usize {
+        self.halfspace
+    }
+    /// Simbody's surface 2 (the body that receives `force_on_sphere`).
+    #[inline]
+    pub fn surface2(&self) -> usize {
+        self.sphere
+    }
 }
 
 /// What one evaluation of a set did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub struct SetSummary {
-    /// Half-space–sphere pairs that overlap (depth > 0): Simbody's contacts.
+    /// Pairs that overlap (depth > 0), half-space × sphere and sphere ×
+    /// sphere: Simbody's contacts.
     pub contacts: usize,
     /// Contacts that produced a force.
     pub active: usize,
@@ -69,6 +114,8 @@ pub struct SetSummary {
 pub struct SetScratch {
     order: Vec<usize>,
     start: Vec<f64>,
+    /// Sweep axis of the last [`HuntCrossleySet::simbody_order`].
+    axis: usize,
 }
 
 /// The geometries of one `HuntCrossleyForce`, in OpenSim's order: the
@@ -78,15 +125,20 @@ pub struct SetScratch {
 #[derive(Clone, Debug)]
 pub struct HuntCrossleySet {
     surfaces: Vec<SetSurface>,
-    /// Prepared pair constants, row-major `[halfspace][sphere]` over all
-    /// surface indices (only half-space × sphere entries are `Some`).
+    /// Prepared pair constants, row-major `[surface 1][surface 2]` over all
+    /// surface indices: `Some` for half-space × sphere and for sphere ×
+    /// sphere (both orders, `i ≠ j`; `radius` = the effective radius).
     pairs: Vec<Option<HuntCrossleyContact>>,
+    /// Sphere radii by surface index (0 for a half-space).
+    radii: Vec<f64>,
     transition_velocity: f64,
 }
 
 impl HuntCrossleySet {
     /// Validates every surface (errors name `surfaces[i].field`) and prepares
-    /// every half-space × sphere pair.
+    /// every half-space × sphere and sphere × sphere pair. Two geometries that
+    /// can touch must not both have `stiffness` 0 (Simbody's forces would be
+    /// NaN); the error names both (`surfaces[i] with surfaces[j]: …`).
     pub fn new(surfaces: &[SetSurface], transition_velocity: f64) -> Result<Self, String> {
         check_positive("transition_velocity", transition_velocity)?;
         let n = surfaces.len();
@@ -109,7 +161,31 @@ impl HuntCrossleySet {
                 }
             }
         }
-        Ok(Self { surfaces: surfaces.to_vec(), pairs, transition_velocity })
+        let radius_of = |s: &SetSurface| match s.shape {
+            SurfaceShape::Sphere { radius } => Some(radius),
+            SurfaceShape::HalfSpace => None,
+        };
+        for (a, sa) in surfaces.iter().enumerate() {
+            let Some(ra) = radius_of(sa) else { continue };
+            for (b, sb) in surfaces.iter().enumerate().skip(a + 1) {
+                let Some(rb) = radius_of(sb) else { continue };
+                if sa.material.stiffness == 0.0 && sb.material.stiffness == 0.0 {
+                    return Err(format!(
+                        "surfaces[{a}] with surfaces[{b}]: stiffness: both spheres have 0 (Simbody gives NaN forces when they touch)"
+                    ));
+                }
+                // PointContact radius of SphereSphere: r1·r2/(r1 + r2), in
+                // either order (surface 1 is whichever sorts first).
+                for (i, j, ri, rj, mi, mj) in [(a, b, ra, rb, sa.material, sb.material), (b, a, rb, ra, sb.material, sa.material)] {
+                    let radius = ri * rj / (ri + rj);
+                    let params = HuntCrossleyParams { radius, halfspace: mi, sphere: mj, transition_velocity };
+                    let c = params.prepare().map_err(|e| format!("surfaces[{i}] with surfaces[{j}]: {e}"))?;
+                    pairs[i * n + j] = Some(c);
+                }
+            }
+        }
+        let radii = surfaces.iter().map(|s| radius_of(s).unwrap_or(0.0)).collect();
+        Ok(Self { surfaces: surfaces.to_vec(), pairs, radii, transition_velocity })
     }
 
     /// Number of geometries.
@@ -128,13 +204,18 @@ impl HuntCrossleySet {
     pub fn transition_velocity(&self) -> f64 {
         self.transition_velocity
     }
-    /// Prepared constants of one pair (`None` unless half-space × sphere).
-    pub fn pair(&self, halfspace: usize, sphere: usize) -> Option<&HuntCrossleyContact> {
-        self.pairs.get(halfspace * self.len() + sphere).and_then(|p| p.as_ref())
+    /// Prepared constants of one pair, surface 1 first: `Some` for
+    /// (half-space, sphere) and for (sphere, other sphere), whose `radius()`
+    /// is the effective radius `r1·r2/(r1 + r2)`; `None` otherwise.
+    pub fn pair(&self, surface1: usize, surface2: usize) -> Option<&HuntCrossleyContact> {
+        if surface1 >= self.len() || surface2 >= self.len() {
+            return None;
+        }
+        self.pairs[surface1 * self.len() + surface2].as_ref()
     }
     /// Scratch sized for this set.
     pub fn scratch(&self) -> SetScratch {
-        SetScratch { order: vec![0; self.len()], start: vec![0.0; self.len()] }
+        SetScratch { order: vec![0; self.len()], start: vec![0.0; self.len()], axis: 0 }
     }
 
     /// Simbody's order of the geometries (`GeneralContactSubsystem::
@@ -168,6 +249,7 @@ impl HuntCrossleySet {
         if var[2] > var[axis] {
             axis = 2;
         }
+        scratch.axis = axis;
         for (i, ((o, st), (surf, pl))) in
             scratch.order.iter_mut().zip(scratch.start.iter_mut()).zip(self.surfaces.iter().zip(placements)).enumerate()
         {
@@ -191,19 +273,32 @@ impl HuntCrossleySet {
         &scratch.order
     }
 
-    /// Evaluate every half-space–sphere contact of the set and hand each
-    /// overlapping pair (depth > 0) to `on_contact`, in evaluation order. In
-    /// [`ContactLoopMode::OpenSim`] the order is Simbody's (for each half-space
-    /// in sorted order, each sphere in sorted order, see
-    /// [`Self::simbody_order`]) and, after the first contact with `f ≤ 0`,
-    /// the remaining ones are reported with [`ContactStatus::Dropped`] and
-    /// zero force. In [`ContactLoopMode::Independent`] the order is the list
-    /// order (half-spaces outer, spheres inner) and nothing is dropped.
+    /// Evaluate every contact of the set and hand each overlapping pair
+    /// (depth > 0) to `on_contact`, in evaluation order. Contacts are
+    /// half-space × sphere and sphere × sphere (Simbody's
+    /// `GeneralContactSubsystem` tests every pair of geometries of a set,
+    /// including two on the same body; such a pair's forces cancel on that
+    /// body, but it still counts in the early return).
+    ///
+    /// [`ContactLoopMode::OpenSim`]: Simbody's contact list (see
+    /// [`Self::simbody_order`]): for each geometry in sorted order, the later
+    /// ones its sweep reaches, i.e. first every half-space with each sphere in
+    /// sorted order, then each sphere with the later spheres (in sorted
+    /// order) whose extent along the sweep axis starts at or before its own
+    /// ends and whose bounding spheres touch. After the first contact with
+    /// `f ≤ 0` the remaining ones are reported with
+    /// [`ContactStatus::Dropped`] and zero force. For a sphere–sphere contact
+    /// surface 1 is the sphere that sorts first (smaller
+    /// `centre[axis] − radius`), as in Simbody.
+    ///
+    /// [`ContactLoopMode::Independent`]: list order — half-spaces outer and
+    /// spheres inner, then the sphere pairs `(i, j)`, `i < j`, with surface 1 =
+    /// the lower list index — and nothing is dropped. Swapping surfaces 1 and 2
+    /// changes the result only by rounding (a few ulp).
     ///
     /// `placements[i]` is surface `i`'s pose in ground (a sphere's origin is
-    /// its centre) and its body's motion. Sphere–sphere pairs (which Simbody
-    /// would also test, after all half-space contacts) are not evaluated.
-    /// No allocation.
+    /// its centre) and its body's motion; see [`ContactPair`] for how to apply
+    /// the forces. No allocation.
     pub fn evaluate<F: FnMut(ContactPair, &ContactForce)>(
         &self,
         mode: ContactLoopMode,
@@ -215,12 +310,7 @@ impl HuntCrossleySet {
         assert!(placements.len() == n, "placements: {} given for {} surfaces", placements.len(), n);
         let mut summary = SetSummary::default();
         let mut stopped = false;
-        let mut visit = |h: usize, s: usize, summary: &mut SetSummary| {
-            let Some(c) = self.pairs[h * n + s].as_ref() else { return };
-            let mut cf = calc_hunt_crossley(c, &placements[h], &placements[s]);
-            if cf.status == ContactStatus::Separated {
-                return;
-            }
+        let mut report = |pair: ContactPair, mut cf: ContactForce, summary: &mut SetSummary| {
             summary.contacts += 1;
             if stopped {
                 cf = cf.dropped();
@@ -233,17 +323,27 @@ impl HuntCrossleySet {
             } else {
                 summary.active += 1;
             }
-            on_contact(ContactPair { halfspace: h, sphere: s }, &cf);
+            on_contact(pair, &cf);
         };
+        let mut visit_halfspace = |h: usize, s: usize, summary: &mut SetSummary| {
+            let Some(c) = self.pairs[h * n + s].as_ref() else { return };
+            let cf = calc_hunt_crossley(c, &placements[h], &placements[s]);
+            if cf.status != ContactStatus::Separated {
+                report(ContactPair { halfspace: h, sphere: s, kind: PairKind::HalfSpaceSphere }, cf, summary);
+            }
+        };
+        // Both loops below visit the half-space pairs first, so the sphere
+        // pairs can reuse `report` once the first closure is done.
         match mode {
             ContactLoopMode::OpenSim => {
-                let order = self.simbody_order(placements, scratch);
+                self.simbody_order(placements, scratch);
+                let order = &scratch.order;
                 for (a, &h) in order.iter().enumerate() {
                     if self.surfaces[h].shape != SurfaceShape::HalfSpace {
                         continue;
                     }
                     for &s in &order[a + 1..] {
-                        visit(h, s, &mut summary);
+                        visit_halfspace(h, s, &mut summary);
                     }
                 }
             }
@@ -253,11 +353,76 @@ impl HuntCrossleySet {
                         continue;
                     }
                     for s in 0..n {
-                        visit(h, s, &mut summary);
+                        visit_halfspace(h, s, &mut summary);
+                    }
+                }
+            }
+        }
+        let mut visit_spheres = |i: usize, j: usize, summary: &mut SetSummary| {
+            if let Some(cf) = self.sphere_sphere(i, j, placements) {
+                report(ContactPair { halfspace: i, sphere: j, kind: PairKind::SphereSphere }, cf, summary);
+            }
+        };
+        match mode {
+            ContactLoopMode::OpenSim => {
+                // The sweep of GeneralContactSubsystem::realizeSubsystemDynamicsImpl
+                // for the spheres (which sort after every half-space).
+                let axis = scratch.axis;
+                for (a, &i) in scratch.order.iter().enumerate() {
+                    if self.surfaces[i].shape == SurfaceShape::HalfSpace {
+                        continue;
+                    }
+                    let end = placements[i].pose.origin[axis] + self.radii[i];
+                    for &j in &scratch.order[a + 1..] {
+                        // `extents[j].start <= extents[i].end`, else stop.
+                        let reaches = scratch.start[j] <= end;
+                        if !reaches {
+                            break;
+                        }
+                        visit_spheres(i, j, &mut summary);
+                    }
+                }
+            }
+            ContactLoopMode::Independent => {
+                for i in 0..n {
+                    for j in i + 1..n {
+                        visit_spheres(i, j, &mut summary);
                     }
                 }
             }
         }
         summary
+    }
+
+    /// Simbody's bounding-sphere test and `SphereSphere::processObjects` for
+    /// surface 1 = `i`, surface 2 = `j`, then the force law; `None` if either
+    /// is not a sphere or they do not overlap.
+    fn sphere_sphere(&self, i: usize, j: usize, placements: &[Placement]) -> Option<ContactForce> {
+        let is_sphere = |k: usize| matches!(self.surfaces[k].shape, SurfaceShape::Sphere { .. });
+        if !(is_sphere(i) && is_sphere(j)) {
+            return None;
+        }
+        let c = self.pairs[i * self.len() + j].as_ref()?;
+        let (r1, r2) = (self.radii[i], self.radii[j]);
+        let (c1, c2) = (placements[i].pose.origin, placements[j].pose.origin);
+        // Broad phase: `(centers[index1]-centers[index2]).normSqr() <= sumRadius*sumRadius`.
+        let sum = r1 + r2;
+        let may_touch = norm_sqr(sub(c1, c2)) <= sum * sum;
+        if !may_touch {
+            return None;
+        }
+        let delta = sub(c2, c1);
+        let dist = norm_sqr(delta).sqrt();
+        if dist == 0.0 {
+            return None; // "No sensible way to deal with this."
+        }
+        let depth = r1 + r2 - dist;
+        let overlapping = depth > 0.0; // false for NaN
+        if !overlapping {
+            return None;
+        }
+        let normal = div(delta, dist);
+        let location = add(c1, scale(r1 - depth / 2.0, normal));
+        Some(apply_law(c, depth, normal, location, &placements[i].body, &placements[j].body))
     }
 }

@@ -296,10 +296,12 @@ fn hunt_crossley_set_early_return_matches_opensim() {
         ];
         let mut acc = [[0.0; 3]; 6]; // floor f, t; A f, t; B f, t
         let summary = set.evaluate(ContactLoopMode::OpenSim, &place, &mut scratch, |pair, cf| {
-            assert_eq!(pair.halfspace, 0);
-            let k = 2 * pair.sphere;
-            acc[0] = add(acc[0], cf.force_on_halfspace);
-            acc[1] = add(acc[1], cf.torque_on_halfspace);
+            // Rows 4 and 5 also have A and B overlapping each other: that
+            // sphere-sphere contact comes last and is dropped in both.
+            assert!(pair.halfspace == 0 || (pair.is_sphere_sphere() && cf.status == ContactStatus::Dropped));
+            let (h, k) = (2 * pair.halfspace, 2 * pair.sphere);
+            acc[h] = add(acc[h], cf.force_on_halfspace);
+            acc[h + 1] = add(acc[h + 1], cf.torque_on_halfspace);
             acc[k] = add(acc[k], cf.force_on_sphere);
             acc[k + 1] = add(acc[k + 1], cf.torque_on_sphere);
         });
@@ -329,7 +331,9 @@ fn hunt_crossley_set_early_return_matches_opensim() {
         }
     }
     println!("set rows with dropped contacts (OpenSim early return): {dropped_rows} of {}", t.rows.len());
-    assert_eq!((dropped_rows, independent_differs), (4, 3));
+    // Row 5's early return (B, last half-space contact) drops only the A-B
+    // sphere contact behind it.
+    assert_eq!((dropped_rows, independent_differs), (5, 3));
     m.report_and_check("HuntCrossleyForce set (ordering + early return) vs OpenSim 4.6");
 }
 
@@ -351,4 +355,132 @@ fn contact_geometry_transform_matches_opensim() {
         }
         assert_eq!(pose.origin, t.v3(r, "hp_"));
     }
+}
+
+/// One row of `hc_ss_reference.csv` as inputs: placements of the model's
+/// surfaces and the body (0 = ground, 1..=3 free bodies) of each.
+fn ss_placements(t: &Table, r: &[f64], shapes: &[(SurfaceShape, usize)]) -> Vec<Placement> {
+    let body = |k: usize| {
+        if k == 0 {
+            BodyMotion::GROUND
+        } else {
+            BodyMotion {
+                origin: t.v3(r, &format!("b{k}o_")),
+                angular_velocity: t.v3(r, &format!("b{k}w_")),
+                origin_velocity: t.v3(r, &format!("b{k}v_")),
+            }
+        }
+    };
+    shapes
+        .iter()
+        .enumerate()
+        .map(|(i, &(shape, b))| match shape {
+            SurfaceShape::HalfSpace => {
+                assert_eq!(b, 0);
+                Placement { pose: Pose { rotation: t.mat(r, "hR"), origin: t.v3(r, "hp_") }, body: body(0) }
+            }
+            SurfaceShape::Sphere { .. } => Placement::sphere(t.v3(r, &format!("g{i}c_")), body(b)),
+        })
+        .collect()
+}
+
+#[test]
+fn hunt_crossley_sphere_sphere_matches_opensim() {
+    // Surfaces of the two models of write_sphere_sphere_reference(), in
+    // OpenSim's order; transition velocity SS_VT.
+    let st = Table::load("hc_ss_surfaces.csv");
+    let mut models: Vec<(HuntCrossleySet, Vec<(SurfaceShape, usize)>)> = Vec::new();
+    for m in 0..2 {
+        let rows: Vec<&Vec<f64>> = st.rows.iter().filter(|r| st.get(r, "model") == m as f64).collect();
+        let mut surfaces = Vec::new();
+        let mut shapes = Vec::new();
+        for (i, r) in rows.iter().enumerate() {
+            assert_eq!(st.get(r, "index"), i as f64);
+            let shape = if st.get(r, "shape") == 0.0 { SurfaceShape::HalfSpace } else { SurfaceShape::Sphere { radius: st.get(r, "radius") } };
+            let material = HuntCrossleyMaterial {
+                stiffness: st.get(r, "k"),
+                dissipation: st.get(r, "c"),
+                static_friction: st.get(r, "us"),
+                dynamic_friction: st.get(r, "ud"),
+                viscous_friction: st.get(r, "uv"),
+            };
+            surfaces.push(SetSurface { shape, material });
+            shapes.push((shape, st.get(r, "body") as usize));
+        }
+        models.push((HuntCrossleySet::new(&surfaces, 0.1).unwrap(), shapes));
+    }
+
+    // Per case: (contacts, active, non_positive, dropped) in OpenSim mode and
+    // the sphere-sphere contacts (surface 1, surface 2) in Simbody's order.
+    type Expect = ((usize, usize, usize, usize), &'static [(usize, usize)]);
+    let expect: [Expect; 14] = [
+        ((2, 2, 0, 0), &[(2, 1)]),         // floor-A, A-B
+        ((2, 1, 1, 0), &[(2, 1)]),         // A-B separates, last
+        ((2, 0, 1, 1), &[(2, 1)]),         // floor-A ends the loop, A-B dropped
+        ((2, 0, 1, 1), &[(2, 1), (1, 3)]), // A-B ends the loop, B-D dropped
+        ((2, 1, 1, 0), &[(2, 1), (1, 3)]), // B-D separates, last
+        ((2, 0, 1, 1), &[(3, 1), (1, 2)]), // reversed: D-B ends the loop, B-A dropped
+        ((2, 2, 0, 0), &[(3, 1), (1, 2)]), // reversed, all compressed (B = surface 1 of B-A)
+        ((2, 2, 0, 0), &[]),               // extents overlap, bounding spheres do not
+        ((3, 3, 0, 0), &[(2, 1)]),         // side by side on the floor
+        ((3, 1, 1, 1), &[(2, 1)]),         // floor-B ends the loop, A-B dropped
+        ((3, 0, 1, 2), &[(1, 2)]),         // B first: floor-B ends the loop
+        ((3, 3, 0, 0), &[(1, 2)]),         // B first, all compressed
+        ((3, 1, 1, 1), &[(4, 2), (3, 1)]), // same-body C1-C2 (f = 0) first: A-B dropped
+        ((3, 2, 1, 0), &[(3, 1), (4, 2)]), // C1-C2 last
+    ];
+
+    let t = Table::load("hc_ss_reference.csv");
+    assert_eq!(t.rows.len(), expect.len());
+    let mut m = Max::default();
+    let mut m_ind = Max::default();
+    for (ci, r) in t.rows.iter().enumerate() {
+        assert_eq!(t.get(r, "case"), ci as f64);
+        let (set, shapes) = &models[t.get(r, "model") as usize];
+        let place = ss_placements(&t, r, shapes);
+        let mut scratch = set.scratch();
+        for mode in [ContactLoopMode::OpenSim, ContactLoopMode::Independent] {
+            let mut acc = [[[0.0; 3]; 2]; 4]; // per body: force, torque
+            let mut ss = Vec::new();
+            let summary = set.evaluate(mode, &place, &mut scratch, |pair, cf| {
+                if pair.is_sphere_sphere() {
+                    ss.push((pair.surface1(), pair.surface2()));
+                    assert!(matches!(set.surfaces()[pair.halfspace].shape, SurfaceShape::Sphere { .. }));
+                } else {
+                    assert_eq!(set.surfaces()[pair.halfspace].shape, SurfaceShape::HalfSpace);
+                }
+                assert!(matches!(set.surfaces()[pair.sphere].shape, SurfaceShape::Sphere { .. }));
+                let (b1, b2) = (shapes[pair.halfspace].1, shapes[pair.sphere].1);
+                acc[b1][0] = add(acc[b1][0], cf.force_on_halfspace);
+                acc[b1][1] = add(acc[b1][1], cf.torque_on_halfspace);
+                acc[b2][0] = add(acc[b2][0], cf.force_on_sphere);
+                acc[b2][1] = add(acc[b2][1], cf.torque_on_sphere);
+            });
+            let at = format!("case {ci} {summary:?}");
+            let (counts, pairs) = expect[ci];
+            if mode == ContactLoopMode::OpenSim {
+                assert_eq!((summary.contacts, summary.active, summary.non_positive, summary.dropped), counts, "{at}");
+                assert_eq!(ss, pairs, "{at}");
+            } else {
+                assert_eq!(summary.dropped, 0);
+                assert_eq!(summary.contacts, counts.0, "{at}");
+                // Same contacts; surface 1 = lower list index.
+                let mut want: Vec<_> = pairs.iter().map(|&(a, b)| (a.min(b), a.max(b))).collect();
+                want.sort();
+                let mut got = ss.clone();
+                got.sort();
+                assert_eq!(got, want, "{at}");
+                if counts.3 > 0 {
+                    continue; // OpenSim dropped contacts: Independent differs
+                }
+            }
+            let mm = if mode == ContactLoopMode::OpenSim { &mut m } else { &mut m_ind };
+            for (i, &(_, b)) in shapes.iter().enumerate() {
+                mm.put("force per body", rel(acc[b][0], t.v3(r, &format!("g{i}_f"))), at.clone());
+                mm.put("torque per body", rel(acc[b][1], t.v3(r, &format!("g{i}_t"))), at.clone());
+            }
+        }
+    }
+    m.report_and_check("HuntCrossleyForce with sphere-sphere contacts (OpenSim mode) vs OpenSim 4.6");
+    m_ind.report_and_check("  same, Independent mode (cases without an early return drop)");
 }

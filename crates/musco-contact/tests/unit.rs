@@ -269,9 +269,14 @@ fn evaluations_do_not_allocate() {
         ball(0.3, 0.0, 0.04, 0.002, [0.1, -0.1, 0.0]),
         ball(-0.3, 0.0, 0.03, 0.002, [0.0, -0.1, 0.0]),
     ];
+    let (ss_set, ss_place) = two_balls_on_floor();
+    let mut ss_scratch = ss_set.scratch();
     let mut total = 0.0;
     let before = allocs();
     for _ in 0..100 {
+        for mode in [ContactLoopMode::OpenSim, ContactLoopMode::Independent] {
+            ss_set.evaluate(mode, &ss_place, &mut ss_scratch, |_, cf| total += cf.normal_force);
+        }
         total += calc_hunt_crossley(&hc, &place[1], &place[2]).normal_force;
         total += calc_smooth_sphere_halfspace(&sm, &place[1], &place[2]).normal_force;
         for mode in [ContactLoopMode::OpenSim, ContactLoopMode::Independent] {
@@ -280,4 +285,166 @@ fn evaluations_do_not_allocate() {
     }
     assert_eq!(allocs() - before, 0);
     assert!(total > 0.0);
+}
+
+const MAT2: HuntCrossleyMaterial =
+    HuntCrossleyMaterial { stiffness: 3e6, dissipation: 0.4, static_friction: 0.6, dynamic_friction: 0.5, viscous_friction: 0.0 };
+
+fn moving_ball(c: Vec3, w: Vec3, v: Vec3) -> Placement {
+    let o = [c[0] + 0.01, c[1] - 0.02, c[2]];
+    Placement::sphere(c, BodyMotion { origin: o, angular_velocity: w, origin_velocity: v })
+}
+
+/// Floor, sphere r = 0.05 on the floor, sphere r = 0.04 overlapping it from +x.
+fn two_balls_on_floor() -> (HuntCrossleySet, [Placement; 3]) {
+    let set = HuntCrossleySet::new(
+        &[
+            SetSurface { shape: SurfaceShape::HalfSpace, material: MAT },
+            SetSurface { shape: SurfaceShape::Sphere { radius: 0.04 }, material: MAT2 },
+            SetSurface { shape: SurfaceShape::Sphere { radius: 0.05 }, material: MAT },
+        ],
+        0.1,
+    )
+    .unwrap();
+    let place = [
+        floor(),
+        moving_ball([0.087, 0.06, 0.01], [0.0, 1.0, -2.0], [-0.2, 0.05, 0.1]),
+        moving_ball([0.0, 0.049, 0.0], [0.5, 0.0, 0.3], [0.1, -0.01, 0.0]),
+    ];
+    (set, place)
+}
+
+#[test]
+fn sphere_sphere_geometry_and_forces() {
+    let (set, place) = two_balls_on_floor();
+    let mut scratch = set.scratch();
+    let mut seen = Vec::new();
+    let s = set.evaluate(ContactLoopMode::OpenSim, &place, &mut scratch, |pair, cf| seen.push((pair, *cf)));
+    assert_eq!(s, SetSummary { contacts: 2, active: 2, non_positive: 0, dropped: 0 });
+    // Half-space contacts first, then the sphere pair; surface 1 = the
+    // sphere with the smaller x − r (sphere 2: −0.05 < 0.047).
+    assert_eq!(seen[0].0, ContactPair { halfspace: 0, sphere: 2, kind: PairKind::HalfSpaceSphere });
+    let (pair, cf) = seen[1];
+    assert_eq!(pair, ContactPair { halfspace: 2, sphere: 1, kind: PairKind::SphereSphere });
+    assert!(pair.is_sphere_sphere() && !seen[0].0.is_sphere_sphere());
+    assert_eq!((pair.surface1(), pair.surface2()), (2, 1));
+    let (c1, c2) = (place[2].pose.origin, place[1].pose.origin);
+    let d = [c2[0] - c1[0], c2[1] - c1[1], c2[2] - c1[2]];
+    let dist = dot(d, d).sqrt();
+    let n = [d[0] / dist, d[1] / dist, d[2] / dist];
+    assert!((cf.depth - (0.09 - dist)).abs() < 1e-17);
+    for (i, ni) in n.iter().enumerate() {
+        assert!((cf.normal[i] - ni).abs() < 1e-15, "normal points from surface 1 to 2");
+        // Equal and opposite, on surface 2 along +normal (pushes 2 away from 1).
+        assert_eq!(cf.force_on_halfspace[i], -cf.force_on_sphere[i]);
+    }
+    assert!(dot(cf.force_on_sphere, n) > 0.0 && cf.normal_force > 0.0);
+    // Point: depth·s1 inside surface 1 from the surface-2 side: c1 + (r1 − depth·s1)·n.
+    let c = set.pair(2, 1).unwrap();
+    assert!((c.radius() - 0.05 * 0.04 / 0.09).abs() < 1e-17, "effective radius r1·r2/(r1 + r2)");
+    let s1 = c.halfspace_share();
+    for i in 0..3 {
+        assert!((cf.point[i] - (c1[i] + (0.05 - cf.depth * s1) * n[i])).abs() < 1e-15);
+    }
+    // Hertz: (4/3)·k·d·√(R·k·d)·(1 + 1.5·c·vn).
+    let k = c.effective_stiffness();
+    let fh = 4.0 / 3.0 * k * cf.depth * (c.radius() * k * cf.depth).sqrt();
+    assert!((cf.normal_force - fh * (1.0 + 1.5 * c.effective_dissipation() * cf.normal_velocity)).abs() < 1e-12 * fh);
+    // Both orders prepared; the swapped pair gives the same force up to rounding.
+    let c21 = set.pair(1, 2).unwrap();
+    assert!((c21.halfspace_share() - (1.0 - s1)).abs() < 1e-15);
+    assert!(set.pair(1, 1).is_none() && set.pair(2, 0).is_none() && set.pair(0, 9).is_none());
+    let mut ind = Vec::new();
+    set.evaluate(ContactLoopMode::Independent, &place, &mut scratch, |pair, cf| ind.push((pair, *cf)));
+    assert_eq!(ind[1].0, ContactPair { halfspace: 1, sphere: 2, kind: PairKind::SphereSphere });
+    let g = ind[1].1;
+    for i in 0..3 {
+        assert!((g.force_on_sphere[i] - cf.force_on_halfspace[i]).abs() < 1e-13 * cf.normal_force);
+        assert!((g.torque_on_sphere[i] - cf.torque_on_halfspace[i]).abs() < 1e-13 * cf.normal_force);
+        assert!((g.point[i] - cf.point[i]).abs() < 1e-16);
+    }
+}
+
+#[test]
+fn sphere_sphere_early_return_and_same_body() {
+    // The sphere pair comes after every half-space contact: it can be dropped
+    // by one of them, and its own f ≤ 0 never drops a half-space contact.
+    let (set, mut place) = two_balls_on_floor();
+    let mut scratch = set.scratch();
+    place[2].body.origin_velocity = [0.1, 3.0, 0.0]; // lifts off the floor fast
+    let mut seen = Vec::new();
+    let s = set.evaluate(ContactLoopMode::OpenSim, &place, &mut scratch, |p, cf| seen.push((p.is_sphere_sphere(), cf.status)));
+    assert_eq!(seen, [(false, ContactStatus::NonPositiveForce), (true, ContactStatus::Dropped)]);
+    assert_eq!(s, SetSummary { contacts: 2, active: 0, non_positive: 1, dropped: 1 });
+    let s = set.evaluate(ContactLoopMode::Independent, &place, &mut scratch, |_, _| {});
+    assert_eq!(s, SetSummary { contacts: 2, active: 1, non_positive: 1, dropped: 0 });
+    let (_, mut place) = two_balls_on_floor();
+    place[1].body.origin_velocity = [5.0, 0.0, 0.0]; // sphere 1 separates from sphere 2
+    seen.clear();
+    let s = set.evaluate(ContactLoopMode::OpenSim, &place, &mut scratch, |p, cf| seen.push((p.is_sphere_sphere(), cf.status)));
+    assert_eq!(seen, [(false, ContactStatus::Active), (true, ContactStatus::NonPositiveForce)]);
+    assert_eq!(s.dropped, 0);
+
+    // Two overlapping spheres on one body: Simbody does not skip them. Their
+    // relative velocity is exactly 0, so f = fH > 0 and the forces cancel on
+    // that body.
+    let body = BodyMotion { origin: [0.0, 0.3, 0.0], angular_velocity: [1.0, 2.0, 3.0], origin_velocity: [0.3, -0.2, 0.1] };
+    let sp = |r| SetSurface { shape: SurfaceShape::Sphere { radius: r }, material: MAT };
+    let set = HuntCrossleySet::new(&[sp(0.03), sp(0.02)], 0.1).unwrap();
+    let mut scratch = set.scratch();
+    let place = [Placement::sphere([0.0, 0.3, 0.0], body), Placement::sphere([0.04, 0.31, 0.0], body)];
+    let mut got = None;
+    let s = set.evaluate(ContactLoopMode::OpenSim, &place, &mut scratch, |p, cf| got = Some((p, *cf)));
+    assert_eq!(s, SetSummary { contacts: 1, active: 1, non_positive: 0, dropped: 0 });
+    let (_, cf) = got.unwrap();
+    assert_eq!((cf.normal_velocity, cf.slip_velocity), (0.0, [0.0; 3]));
+    for i in 0..3 {
+        assert_eq!(cf.force_on_sphere[i] + cf.force_on_halfspace[i], 0.0);
+        assert_eq!(cf.torque_on_sphere[i] + cf.torque_on_halfspace[i], 0.0);
+    }
+    // Coincident centres: "no sensible way to deal with this", no contact.
+    let place = [Placement::sphere([0.0, 0.3, 0.0], body), Placement::sphere([0.0, 0.3, 0.0], body)];
+    assert_eq!(set.evaluate(ContactLoopMode::Independent, &place, &mut scratch, |_, _| {}).contacts, 0);
+    // Apart: no contact.
+    let place = [Placement::sphere([0.0, 0.3, 0.0], body), Placement::sphere([0.05, 0.3, 0.0], body)];
+    assert_eq!(set.evaluate(ContactLoopMode::OpenSim, &place, &mut scratch, |_, _| {}).contacts, 0);
+}
+
+#[test]
+fn sphere_sphere_sweep_stops_at_the_extent() {
+    // Along x: extents [−0.03, 0.03], [0.029, 0.089], [0.088, 0.148]; the
+    // sweep from the first stops at the third (start > end). Each
+    // overlapping pair is reported once, surface 1 = the one sorted first.
+    let sp = |r| SetSurface { shape: SurfaceShape::Sphere { radius: r }, material: MAT };
+    let set = HuntCrossleySet::new(&[sp(0.03), sp(0.03), sp(0.03)], 0.1).unwrap();
+    let mut scratch = set.scratch();
+    let b = |x: f64| Placement::sphere([x, 0.0, 0.0], BodyMotion { origin: [x, 0.0, 0.0], ..BodyMotion::GROUND });
+    let place = [b(0.0), b(0.059), b(0.118)];
+    let mut seen = Vec::new();
+    set.evaluate(ContactLoopMode::OpenSim, &place, &mut scratch, |p, _| seen.push((p.surface1(), p.surface2())));
+    assert_eq!(seen, [(0, 1), (1, 2)]);
+    seen.clear();
+    let place = [b(0.118), b(0.0), b(0.059)];
+    set.evaluate(ContactLoopMode::OpenSim, &place, &mut scratch, |p, _| seen.push((p.surface1(), p.surface2())));
+    assert_eq!(seen, [(1, 2), (2, 0)]);
+    seen.clear();
+    set.evaluate(ContactLoopMode::Independent, &place, &mut scratch, |p, _| seen.push((p.surface1(), p.surface2())));
+    assert_eq!(seen, [(0, 2), (1, 2)]);
+}
+
+#[test]
+fn zero_stiffness_spheres() {
+    let zero = HuntCrossleyMaterial { stiffness: 0.0, ..MAT };
+    let sp = |m| SetSurface { shape: SurfaceShape::Sphere { radius: 0.03 }, material: m };
+    let hs = SetSurface { shape: SurfaceShape::HalfSpace, material: MAT };
+    let e = HuntCrossleySet::new(&[hs, sp(zero), sp(MAT), sp(zero)], 0.1).unwrap_err();
+    assert!(e.starts_with("surfaces[1] with surfaces[3]: stiffness"), "{e}");
+    // One zero-stiffness sphere: k = 0, f = 0 ends the loop (OpenSim's default
+    // ContactParameters), as for a half-space pair.
+    let set = HuntCrossleySet::new(&[hs, sp(zero), sp(MAT)], 0.1).unwrap();
+    let mut scratch = set.scratch();
+    let b = |x: f64, y: f64| Placement::sphere([x, y, 0.0], BodyMotion { origin: [x, y, 0.0], ..BodyMotion::GROUND });
+    let place = [floor(), b(0.0, 0.2), b(0.05, 0.2)];
+    let s = set.evaluate(ContactLoopMode::OpenSim, &place, &mut scratch, |_, _| {});
+    assert_eq!(s, SetSummary { contacts: 1, active: 0, non_positive: 1, dropped: 0 });
 }

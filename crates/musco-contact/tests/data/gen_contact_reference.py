@@ -12,6 +12,10 @@ Writes, next to this script:
 * ``smooth_reference.csv`` SmoothSphereHalfSpaceForce, same kind of grid.
 * ``hc_set_reference.csv`` HuntCrossleyForce with two spheres in one force
   element (Simbody's contact ordering and early return).
+* ``hc_ss_surfaces.csv`` / ``hc_ss_reference.csv`` HuntCrossleyForce with a
+  half-space and spheres on three free bodies that also touch each other
+  (sphere-sphere contacts, their place in Simbody's contact list, the early
+  return before/after them, two overlapping spheres on one body).
 
 Every kinematic input the Rust test needs is *read back from OpenSim* after
 the state has been set (body origins, angular and linear velocities in
@@ -339,6 +343,7 @@ def main():
     write_csv("hc_reference.csv", ["cfg"] + INPUT_COLS + out_cols, hc_rows)
     write_csv("smooth_reference.csv", ["cfg"] + INPUT_COLS + out_cols, ss_rows)
     write_set_reference()
+    write_sphere_sphere_reference()
 
 
 # --------------------------------------------------------------------------
@@ -402,6 +407,207 @@ def write_set_reference():
     write_csv("hc_set_reference.csv", cols, rows)
     # parameters of this set are constants in the Rust test (SET_MAT,
     # SET_VT, SET_RADII, floor orientation (0, 0, -pi/2), sphere at origin).
+
+
+# --------------------------------------------------------------------------
+# sphere-sphere contacts in one HuntCrossleyForce
+SS_MATS = {
+    "P1": (1e6, 1.0, 0.8, 0.6, 0.1),     # floor, sB (, sC2)
+    "P2": (2e6, 0.5, 0.9, 0.5, 0.2),     # sA
+    "P3": (5e5, 2.0, 0.7, 0.7, 0.0),     # sD
+    "P0": (0.0, 1.0, 0.8, 0.6, 0.1),     # sC1: OpenSim's default stiffness 0
+}
+SS_VT = 0.1
+SS_BODIES = ("ballA", "ballB", "ballX")   # body index 1, 2, 3 (0 = ground)
+SS_ROT = {"ballA": (0.2, -0.1, 0.3), "ballB": (-0.3, 0.25, 0.1), "ballX": (0.15, 0.4, -0.2)}
+# name, body, radius, location in the body
+SS_A = ("sA", "ballA", 0.05, (0.01, 0.0, -0.01))
+SS_B = ("sB", "ballB", 0.04, (0.0, 0.005, 0.0))
+SS_MODELS = [
+    # model 0: three spheres on three bodies
+    dict(spheres=[SS_A, SS_B, ("sD", "ballX", 0.03, (-0.01, 0.0, 0.01))],
+         params=[(["floor", "sB"], "P1"), (["sA"], "P2"), (["sD"], "P3")]),
+    # model 1: two overlapping spheres on one body (ballX), one of them with
+    # stiffness 0: their contact has f = 0 and ends Simbody's loop
+    dict(spheres=[SS_A, SS_B, ("sC1", "ballX", 0.03, (0.0, 0.0, 0.0)),
+                  ("sC2", "ballX", 0.03, (0.04, 0.0, 0.0))],
+         params=[(["floor", "sB", "sC2"], "P1"), (["sA"], "P2"), (["sC1"], "P0")]),
+]
+SS_MAX_SURF = 5
+
+
+def _along(c, u, dist):
+    n = math.sqrt(u[0] ** 2 + u[1] ** 2 + u[2] ** 2)
+    return add(c, scale(dist / n, u))
+
+
+def ss_cases():
+    """(model, {body: (centre of its first sphere, centre velocity, spin)})."""
+    rA, rB, rD = 0.05, 0.04, 0.03
+    Z = (0.0, 0.0, 0.0)
+    u = (0.8, 0.6, 0.0)
+    cases = []
+    # -- model 0
+    A = [0.0, rA - 2e-3, 0.0]
+    B = _along(A, u, rA + rB - 1.5e-3)
+    D = [0.4, 0.25, 0.1]
+    spinA, spinB, spinD = (1.0, -2.0, 0.5), (0.5, 0.3, -1.0), (-0.7, 0.2, 0.9)
+    # all in compression: floor-A, A-B
+    cases.append((0, {"ballA": (A, (0.1, -0.05, 0.02), spinA),
+                      "ballB": (B, (-0.2, 0.1, 0.05), spinB), "ballX": (D, Z, Z)}))
+    # A-B separates fast; it is the last contact: nothing dropped
+    cases.append((0, {"ballA": (A, (0.1, -0.05, 0.02), spinA),
+                      "ballB": (B, (2.4, 1.8, 0.0), spinB), "ballX": (D, Z, Z)}))
+    # A lifts off the floor fast: floor-A ends the loop, A-B (compressed) dropped
+    cases.append((0, {"ballA": (A, (0.1, 2.0, 0.02), spinA),
+                      "ballB": (B, (0.1, 0.0, 0.0), spinB), "ballX": (D, Z, Z)}))
+    # chain along x, A < B < D, off the floor
+    A = [0.3, rA + 1e-3, 0.0]
+    B = _along(A, (1, 0, 0), rA + rB - 2e-3)
+    D = _along(B, (1, 0, 0.1), rB + rD - 2e-3)
+    # A-B separates fast: B-D (compressed) dropped
+    cases.append((0, {"ballA": (A, (-3.0, 0.0, 0.0), spinA),
+                      "ballB": (B, Z, spinB), "ballX": (D, (-0.1, 0.0, 0.0), spinD)}))
+    # B-D separates fast, A-B compressed: nothing dropped
+    cases.append((0, {"ballA": (A, (0.1, 0.0, 0.0), spinA),
+                      "ballB": (B, Z, spinB), "ballX": (D, (3.0, 0.0, 0.0), spinD)}))
+    # reversed chain D < B < A: B is surface 1 of B-A
+    D = [0.3, rA + 0.01, 0.0]
+    B = _along(D, (1, 0.05, 0), rB + rD - 2e-3)
+    A = _along(B, (1, 0, -0.1), rA + rB - 2e-3)
+    # D-B separates fast: B-A dropped
+    cases.append((0, {"ballA": (A, Z, spinA), "ballB": (B, Z, spinB),
+                      "ballX": (D, (-3.0, 0.0, 0.0), spinD)}))
+    # all compressed, with slip and spin: friction in both sphere pairs
+    cases.append((0, {"ballA": (A, (-0.1, 0.3, 0.1), spinA),
+                      "ballB": (B, (0.0, -0.2, 0.4), spinB),
+                      "ballX": (D, (0.2, 0.1, -0.3), spinD)}))
+    # extents overlap along x but bounding spheres do not: no sphere contact
+    A = [0.3, rA - 2e-3, 0.0]
+    B = [0.35, 0.2, 0.08]
+    D = [0.6, rD - 1e-3, 0.0]
+    cases.append((0, {"ballA": (A, (0.1, -0.1, 0.0), spinA), "ballB": (B, Z, spinB),
+                      "ballX": (D, (0.0, -0.1, 0.2), spinD)}))
+    # A and B both on the floor, touching side by side along z; D far on x
+    A = [0.0, rA - 1e-3, 0.0]
+    B = [0.0, rB - 1e-3, 0.089]
+    D = [0.5, 0.2, 0.0]
+    cases.append((0, {"ballA": (A, (0.3, -0.02, 0.1), spinA),
+                      "ballB": (B, (-0.2, -0.01, -0.1), spinB), "ballX": (D, Z, Z)}))
+    # same, B lifts off fast: floor-A kept, floor-B ends the loop, A-B dropped
+    cases.append((0, {"ballA": (A, (0.3, -0.02, 0.1), spinA),
+                      "ballB": (B, (0.0, 3.0, 0.0), spinB), "ballX": (D, Z, Z)}))
+    # B sorts first (x - r): floor-B ends the loop, floor-A and B-A dropped
+    B2 = [-0.011, rB - 1e-3, 0.085]
+    cases.append((0, {"ballA": (A, (0.3, -0.02, 0.1), spinA),
+                      "ballB": (B2, (0.0, 3.0, 0.0), spinB), "ballX": (D, Z, Z)}))
+    # same geometry, all compressed: B is surface 1 of B-A
+    cases.append((0, {"ballA": (A, (0.3, -0.02, 0.1), spinA),
+                      "ballB": (B2, (-0.2, -0.01, -0.1), spinB), "ballX": (D, Z, Z)}))
+    # -- model 1: ballX carries sC1 (stiffness 0) and sC2, always overlapping
+    A = [0.0, rA - 2e-3, 0.0]
+    B = _along(A, u, rA + rB - 1.5e-3)
+    for cx in (-0.3, 0.4):
+        # cx -0.3: sC1/sC2 sort before A, B: C1-C2 (f = 0) ends the loop
+        #          after floor-A, A-B dropped; cx 0.4: C1-C2 comes last
+        cases.append((1, {"ballA": (A, (0.1, -0.05, 0.02), spinA),
+                          "ballB": (B, (-0.2, 0.1, 0.05), spinB),
+                          "ballX": ([cx, 0.3, 0.0], (0.1, 0.2, 0.0), spinD)}))
+    return cases
+
+
+def build_ss_model(spec):
+    model = osim.Model()
+    model.setGravity(osim.Vec3(0))
+    for b in SS_BODIES:
+        free_body(model, b)
+    model.addContactGeometry(osim.ContactHalfSpace(
+        osim.Vec3(0), osim.Vec3(0, 0, -PI / 2), model.getGround(), "floor"))
+    for name, body, r, loc in spec["spheres"]:
+        model.addContactGeometry(osim.ContactSphere(
+            r, osim.Vec3(*loc), model.getBodySet().get(body), name))
+    f = osim.HuntCrossleyForce()
+    f.setName("hc")
+    f.setStiffness(1.0)
+    f.addGeometry("floor")
+    model.addForce(f)
+    mats = [(names, SS_MATS[m]) for names, m in spec["params"]]
+    model = load_patched(model, [("hc", mats, SS_VT)])
+    return model, model.initSystem()
+
+
+def write_sphere_sphere_reference():
+    surf_rows, rows = [], []
+    models = [build_ss_model(spec) for spec in SS_MODELS]
+    for mi, spec in enumerate(SS_MODELS):
+        sph = {name: (body, r, loc) for name, body, r, loc in spec["spheres"]}
+        idx = 0
+        for names, m in spec["params"]:
+            for name in names:
+                if name == "floor":
+                    shape, r, body = 0, 0.0, 0
+                else:
+                    shape, r, body = 1, sph[name][1], 1 + SS_BODIES.index(sph[name][0])
+                surf_rows.append([mi, idx, shape, r, body] + list(SS_MATS[m]))
+                idx += 1
+    for ci, (mi, targets) in enumerate(ss_cases()):
+        model, state = models[mi]
+        spec = SS_MODELS[mi]
+        first = {}
+        for name, body, r, loc in spec["spheres"]:
+            first.setdefault(body, loc)
+        # rotations first, then translations so the first sphere's centre hits
+        # the target; speeds so that its centre moves at the target velocity
+        for b in SS_BODIES:
+            set_free(model, b, state, list(SS_ROT[b]) + [0.0, 0.0, 0.0], [0.0] * 6)
+        model.realizePosition(state)
+        offs = {b: v3(model.getBodySet().get(b).getTransformInGround(state)
+                      .xformFrameVecToBase(osim.Vec3(*first[b]))) for b in SS_BODIES}
+        for b in SS_BODIES:
+            c, vc, w = targets[b]
+            off = offs[b]
+            o = sub(list(c), off)
+            v_o = sub(list(vc), cross(list(w), off))
+            set_free(model, b, state, list(SS_ROT[b]) + o, list(w) + v_o)
+        model.realizeDynamics(state)
+        row = [mi, ci]
+        for b in SS_BODIES:
+            bo, bw, bv = body_kin(model, state, b)
+            row += bo + bw + bv
+        centres = []
+        for names, m in spec["params"]:
+            for name in names:
+                if name == "floor":
+                    centres.append(hs_frame_in_ground(model, state)[1])
+                else:
+                    g = model.getContactGeometrySet().get(name)
+                    centres.append(v3(g.getFrame().findStationLocationInGround(
+                        state, g.get_location())))
+        centres += [[0.0] * 3] * (SS_MAX_SURF - len(centres))
+        for c in centres:
+            row += c
+        R, p = hs_frame_in_ground(model, state)
+        row += [x for r_ in R for x in r_] + p
+        hc = osim.HuntCrossleyForce.safeDownCast(model.getForceSet().get("hc"))
+        n = sum(len(names) for names, _ in spec["params"])
+        rec = record(hc, state, 6 * n)
+        rec += [0.0] * (6 * (SS_MAX_SURF - n))
+        rows.append(row + rec)
+    cols = ["model", "case"]
+    for k in range(1, 4):
+        cols += ["b%d%s" % (k, s) for s in ("o_x", "o_y", "o_z", "w_x", "w_y", "w_z",
+                                            "v_x", "v_y", "v_z")]
+    for i in range(SS_MAX_SURF):
+        cols += ["g%dc_%s" % (i, a) for a in "xyz"]
+    cols += ["hR%d%d" % (i, k) for i in range(3) for k in range(3)]
+    cols += ["hp_x", "hp_y", "hp_z"]
+    for i in range(SS_MAX_SURF):
+        cols += ["g%d_%s" % (i, s) for s in ("fx", "fy", "fz", "tx", "ty", "tz")]
+    write_csv("hc_ss_surfaces.csv",
+              ["model", "index", "shape", "radius", "body", "k", "c", "us", "ud", "uv"],
+              surf_rows)
+    write_csv("hc_ss_reference.csv", cols, rows)
+    # transition velocity SS_VT = 0.1 is a constant in the Rust test
 
 
 if __name__ == "__main__":
