@@ -324,10 +324,10 @@ fn spiral_path(
         let y = axial_dist;
         let wrap_len = (x * x + y * y).sqrt();
 
-        let n_seg = ((wrap_len / 0.002) as i64).max(1);
+        let n_seg = helix_segments(wrap_len);
         // Tangency adjustment uses the second sample of the helix.
         if n_seg > 1 && iterations < MAX_ITERATIONS && !single_wrap {
-            let t = 1.0 / n_seg as f64;
+            let t = if (n_seg as usize) < INV_N.len() { INV_N[n_seg as usize] } else { 1.0 / n_seg as f64 };
             let w = rotation(0, sense * t * theta).mul_vec(*r1) + DN * (t * axial_dist);
             let adj1 = adjust_tangent_point(p1, r1, w);
             // Evaluated with the (possibly) updated r1, as OpenSim's lambda
@@ -350,6 +350,33 @@ fn spiral_path(
         }
         return wrap_len;
     }
+}
+
+/// `1.0 / n as f64` for small n (const evaluation is IEEE-exact).
+const INV_N: [f64; 1024] = {
+    let mut t = [0.0; 1024];
+    let mut n = 1;
+    while n < 1024 {
+        t[n] = 1.0 / n as f64;
+        n += 1;
+    }
+    t
+};
+
+/// OpenSim's `max(1, (int)(wrap_len / 0.002))` without the division when
+/// the product with 500 settles it: |x/0.002 − 500x| ≤ 3.3e-16·500x (the
+/// double 0.002 is within 1 ulp of 0.002, plus two roundings), far below
+/// the 1e-6 distance from an integer required of 500x (< 1e6).
+#[inline]
+fn helix_segments(wrap_len: f64) -> i64 {
+    let q = wrap_len * 500.0;
+    if (0.0..1e6).contains(&q) {
+        let f = q - q.floor();
+        if f > 1e-6 && f < 1.0 - 1e-6 {
+            return (q as i64).max(1);
+        }
+    }
+    ((wrap_len / 0.002) as i64).max(1)
 }
 
 /// `_adjust_tangent_point`: if the line pt→r1 is not tangent (within 0.1°)
@@ -377,7 +404,45 @@ fn adjust_tangent_point(pt: V3, r1: &mut V3, w1: V3) -> bool {
     let p1a = V3([r[0] + tp * 0.0, r[1] + tp * 0.0, r[2] + tp]);
     let tw = (rw[0] * 0.0 + rw[1] * 0.0 + rw[2]) * m_rw;
     let w1a = V3([r[0] + tw * 0.0, r[1] + tw * 0.0, r[2] + tw]);
-    let p_int2 = intersect_lines_second_point(pt, w1, p1a, w1a);
+    // IntersectLines(pt, w1, p1a, w1a) (second point only). p1a and w1a lie
+    // on r1's generator, so w1a − p1a is normally (±0, ±0, dz), whose norm
+    // OpenSim computes as √(dz²) = |dz| exactly (binary floating point,
+    // no under/overflow); the square root is skipped then.
+    let e = w1a - p1a;
+    let p_int2 = if e[0] == 0.0 && e[1] == 0.0 && e[2].abs() > 1e-150 && e[2].abs() < 1e150 {
+        let mag = e[2].abs();
+        let vec2 = if mag >= EPS { e * (1.0 / mag) } else { ZERO3 };
+        intersect_lines_second_point_with(pt, w1, p1a, vec2)
+    } else {
+        intersect_lines_second_point(pt, w1, p1a, w1a)
+    };
     *r1 += 1.5 * (p_int2 - *r1);
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn helix_segment_count_and_reciprocals_match_division() {
+        let mut seed = 0x1234_5678u64;
+        for i in 0..2_000_000u64 {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+            let x = match i % 3 {
+                0 => u * 2.0,
+                // near multiples of 2 mm
+                1 => (i % 1000) as f64 * 0.002 + (u - 0.5) * 1e-15,
+                _ => (i % 1000) as f64 * 0.002,
+            };
+            assert_eq!(helix_segments(x), ((x / 0.002) as i64).max(1), "{x:e}");
+        }
+        for (n, x) in INV_N.iter().enumerate().skip(1) {
+            assert_eq!(x.to_bits(), (1.0 / n as f64).to_bits());
+        }
+        assert_eq!(helix_segments(f64::NAN), 1);
+    }
 }

@@ -97,8 +97,18 @@ pub(crate) fn wrap_line(
         mu[i] = mu[i].abs();
         t[i] = (m[i] - r1[i]) / r1r2[i];
         t_sv[i] = r1 + t[i] * r1r2;
-        find_closest_point(dims, a, t_sv[i], &mut t_c1[i], i as i32);
     }
+    // OpenSim computes the three "Frans" closest points t_c1[i] (2-D solver
+    // in the plane x_i = 0) here; they are pure functions of t_sv[i], and
+    // at most one is normally used (t_c1[best]; t_c1[0] and t_c1[1] only as
+    // fall-backs of non-converging Newton iterations), so each is computed
+    // when first needed.
+    let frans_sv = t_sv;
+    let frans = |i: usize| -> V3 {
+        let mut c = NAN3;
+        find_closest_point(dims, a, frans_sv[i], &mut c, i as i32);
+        c
+    };
     let mut best = 0;
     for i in 1..3 {
         if mu[i] > mu[best] {
@@ -130,14 +140,14 @@ pub(crate) fn wrap_line(
                 }
             }
             if method == WrapMethod::Axial || mu[best] > MU_BLEND_MIN {
-                c1 = t_c1[best];
+                c1 = frans(best);
                 sv = t_sv[best];
             }
             if method == WrapMethod::Hybrid && mu[best] < MU_BLEND_MAX {
                 // Fan technique: average the unit vectors from chord samples
                 // to their closest surface points.
                 t_sv[2] = r1 + 0.5 * r1r2;
-                let v_sum = crate::fan::fan_sum(dims, a, r1, r1r2, t_c1[0]).unit_or_zero();
+                let v_sum = crate::fan::fan_sum(dims, a, r1, r1r2, &|| frans(0)).unit_or_zero();
                 t_c1[0] = t_sv[2] + v_sum;
                 if mu[best] <= MU_BLEND_MIN {
                     find_closest_point(dims, a, t_c1[0], &mut c1, -1);
@@ -146,8 +156,12 @@ pub(crate) fn wrap_line(
                 } else {
                     let tt = (mu[best] - MU_BLEND_MIN) / (MU_BLEND_MAX - MU_BLEND_MIN);
                     let one_minus_t = 1.0 - tt;
-                    let (src, mut dst) = (t_c1[0], t_c1[1]);
-                    find_closest_point(dims, a, src, &mut dst, -1);
+                    // `dst` starts as t_c1[1], which only survives if this
+                    // Newton iteration does not converge (return value −1).
+                    let (src, mut dst) = (t_c1[0], NAN3);
+                    if find_closest_point(dims, a, src, &mut dst, -1) == -1.0 {
+                        dst = frans(1);
+                    }
                     t_c1[1] = dst;
                     for i in 0..3 {
                         t_c1[2][i] = tt * c1[i] + one_minus_t * t_c1[1][i];

@@ -46,11 +46,31 @@ const TT: [f64; NUM_FAN_SAMPLES] = {
     t
 };
 
+/// The closest point OpenSim holds before the first sample (used only if
+/// the first samples' iterations do not converge), computed on demand.
+pub(crate) type Prev<'a> = &'a dyn Fn() -> V3;
+
+/// OpenSim's running "previous closest point" of the fan loop.
+struct PrevPoint<'a> {
+    known: Option<V3>,
+    initial: Prev<'a>,
+}
+
+impl PrevPoint<'_> {
+    fn get(&mut self) -> &mut V3 {
+        let initial = self.initial;
+        self.known.get_or_insert_with(initial)
+    }
+    fn set(&mut self, v: V3) {
+        self.known = Some(v);
+    }
+}
+
 /// Σ_{i=1}^{298} unit(c_i − s_i) in OpenSim's order, where c_i is the
 /// closest point to the sample s_i (or, if that Newton iteration does not
-/// converge, the previous sample's closest point; `prev` is the value
+/// converge, the previous sample's closest point; `prev()` is the value
 /// before the first sample).
-pub(crate) fn fan_sum(dims: V3, a: V3, r1: V3, r1r2: V3, prev: V3) -> V3 {
+pub(crate) fn fan_sum(dims: V3, a: V3, r1: V3, r1r2: V3, prev: Prev) -> V3 {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
@@ -78,14 +98,14 @@ fn scalar_chunk(dims: V3, a: V3, r1: V3, r1r2: V3, first: usize, n: usize, prev:
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn fan_sum_avx2(dims: V3, a: V3, r1: V3, r1r2: V3, prev: V3) -> V3 {
+fn fan_sum_avx2(dims: V3, a: V3, r1: V3, r1r2: V3, prev: Prev) -> V3 {
     fan_sum_portable(dims, a, r1, r1r2, prev)
 }
 
 /// Portable lock-step version over arrays of [`LANES`] samples (the
 /// compiler vectorises it for the enabled target features).
 #[inline(always)]
-fn fan_sum_portable(dims: V3, a: V3, r1: V3, r1r2: V3, prev: V3) -> V3 {
+fn fan_sum_portable(dims: V3, a: V3, r1: V3, r1r2: V3, prev: Prev) -> V3 {
     let (ea, eb, ec) = (a[0], a[1], a[2]);
     let (a2, b2, c2) = (ea * ea, eb * eb, ec * ec);
     let mut max = ea;
@@ -95,7 +115,7 @@ fn fan_sum_portable(dims: V3, a: V3, r1: V3, r1r2: V3, prev: V3) -> V3 {
     if ec > max {
         max = ec;
     }
-    let mut prev = prev;
+    let mut prev = PrevPoint { known: None, initial: prev };
     let mut v_sum = ZERO3;
     let last = NUM_FAN_SAMPLES - 2; // samples 1..=last
     let mut first = 1;
@@ -118,7 +138,7 @@ fn fan_sum_portable(dims: V3, a: V3, r1: V3, r1r2: V3, prev: V3) -> V3 {
             special |= u[l].abs() <= ROUNDOFF_ERROR || v[l].abs() <= ROUNDOFF_ERROR || w[l].abs() <= ROUNDOFF_ERROR;
         }
         if special {
-            scalar_chunk(dims, a, r1, r1r2, first, n, &mut prev, &mut v_sum);
+            scalar_chunk(dims, a, r1, r1r2, first, n, prev.get(), &mut v_sum);
             first += n;
             continue;
         }
@@ -177,7 +197,7 @@ fn fan_sum_portable(dims: V3, a: V3, r1: V3, r1r2: V3, prev: V3) -> V3 {
         if done[..n].contains(&0.0) {
             // A sample did not converge: OpenSim keeps the previous closest
             // point for it. Rare; redo the chunk the scalar way.
-            scalar_chunk(dims, a, r1, r1r2, first, n, &mut prev, &mut v_sum);
+            scalar_chunk(dims, a, r1, r1r2, first, n, prev.get(), &mut v_sum);
             first += n;
             continue;
         }
@@ -208,7 +228,7 @@ fn fan_sum_portable(dims: V3, a: V3, r1: V3, r1r2: V3, prev: V3) -> V3 {
             v_sum[1] += uy[l];
             v_sum[2] += uz[l];
         }
-        prev = V3([cx[n - 1], cy[n - 1], cz[n - 1]]);
+        prev.set(V3([cx[n - 1], cy[n - 1], cz[n - 1]]));
         first += n;
     }
     v_sum
@@ -225,7 +245,7 @@ mod avx512 {
     const CHUNK: usize = 8 * K;
 
     #[target_feature(enable = "avx512f")]
-    pub(super) fn fan_sum(dims: V3, a: V3, r1: V3, r1r2: V3, prev: V3) -> V3 {
+    pub(super) fn fan_sum(dims: V3, a: V3, r1: V3, r1r2: V3, prev: Prev) -> V3 {
         // Spheroid with b = c (as both arm26 ellipsoids): q = r bit for bit
         // in every Newton step, so q·r = q², p·r = p·q, … and a²u²·q² is
         // shared by f and f' (the compiler merges the identical
@@ -238,7 +258,7 @@ mod avx512 {
     }
 
     #[target_feature(enable = "avx512f")]
-    fn fan_sum_k<const BC: bool>(dims: V3, a: V3, r1: V3, r1r2: V3, prev: V3) -> V3 {
+    fn fan_sum_k<const BC: bool>(dims: V3, a: V3, r1: V3, r1r2: V3, prev: Prev) -> V3 {
         let (ea, eb, ec) = (a[0], a[1], a[2]);
         let (a2, b2, c2) = (ea * ea, eb * eb, ec * ec);
         // Constants of the first Newton step (t = 0 ⇒ p = a², q = b², r = c²),
@@ -253,7 +273,7 @@ mod avx512 {
         let (ia2, ib2, ic2) = (1.0 / a2, 1.0 / b2, 1.0 / c2);
 
         let s = Simd::new();
-        let mut prev = prev;
+        let mut prev = PrevPoint { known: None, initial: prev };
         let mut v_sum = ZERO3;
         let last = NUM_FAN_SAMPLES - 2;
         let mut first = 1;
@@ -294,7 +314,7 @@ mod avx512 {
                 ok &= special == 0 && inside == 0xff;
             }
             if !ok {
-                scalar_chunk(dims, a, r1, r1r2, first, n, &mut prev, &mut v_sum);
+                scalar_chunk(dims, a, r1, r1r2, first, n, prev.get(), &mut v_sum);
                 first += n;
                 continue;
             }
@@ -365,7 +385,7 @@ mod avx512 {
             if (0..K).any(|k| done[k] & valid(k) != valid(k)) {
                 // A sample did not converge within 64 steps: OpenSim keeps
                 // the previous closest point. Rare; redo the chunk.
-                scalar_chunk(dims, a, r1, r1r2, first, n, &mut prev, &mut v_sum);
+                scalar_chunk(dims, a, r1, r1r2, first, n, prev.get(), &mut v_sum);
                 first += n;
                 continue;
             }
@@ -390,7 +410,7 @@ mod avx512 {
                     s.store(&mut cl[8..16], cy);
                     s.store(&mut cl[16..24], cz);
                     let l = n - 1 - 8 * k;
-                    prev = V3([cl[l], cl[8 + l], cl[16 + l]]);
+                    prev.set(V3([cl[l], cl[8 + l], cl[16 + l]]));
                 }
             }
             for l in 0..n {
@@ -531,15 +551,15 @@ mod tests {
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
-        type Fan = fn(V3, V3, V3, V3, V3) -> V3;
+        type Fan = fn(V3, V3, V3, V3, Prev) -> V3;
         let mut versions: Vec<(&str, Fan)> = vec![("dispatch", fan_sum), ("portable", fan_sum_portable)];
         #[cfg(target_arch = "x86_64")]
         {
-            fn avx2(dims: V3, a: V3, r1: V3, r1r2: V3, prev: V3) -> V3 {
+            fn avx2(dims: V3, a: V3, r1: V3, r1r2: V3, prev: Prev) -> V3 {
                 // SAFETY: only registered when the CPU has AVX2.
                 unsafe { fan_sum_avx2(dims, a, r1, r1r2, prev) }
             }
-            fn avx512(dims: V3, a: V3, r1: V3, r1r2: V3, prev: V3) -> V3 {
+            fn avx512(dims: V3, a: V3, r1: V3, r1r2: V3, prev: Prev) -> V3 {
                 // SAFETY: only registered when the CPU has AVX-512F.
                 unsafe { avx512::fan_sum(dims, a, r1, r1r2, prev) }
             }
@@ -571,7 +591,7 @@ mod tests {
             let prev = V3([uni(), uni(), uni()]);
             let want = reference(dims, a, r1, r1r2, prev);
             for (name, f) in &versions {
-                let got = f(dims, a, r1, r1r2, prev);
+                let got = f(dims, a, r1, r1r2, &|| prev);
                 for i in 0..3 {
                     assert_eq!(got[i].to_bits(), want[i].to_bits(), "{name} case {case}: {got:?} vs {want:?}");
                 }
@@ -600,7 +620,7 @@ mod tests {
         for _ in 0..300 {
             let t = std::time::Instant::now();
             for _ in 0..20 {
-                s += fan_sum(dims, a, std::hint::black_box(r1), r2 - r1, ZERO3);
+                s += fan_sum(dims, a, std::hint::black_box(r1), r2 - r1, &|| ZERO3);
             }
             best = best.min(t.elapsed().as_secs_f64() * 1e9 / 20.0);
         }

@@ -309,6 +309,21 @@ pub(crate) fn intersect_lines_second_point(p1: V3, p2: V3, p3: V3, p4: V3) -> V3
     p3 + t * vec2
 }
 
+/// [`intersect_lines_second_point`] with the normalised direction of
+/// p3→p4 (`vec2`) already known.
+#[inline]
+pub(crate) fn intersect_lines_second_point_with(p1: V3, p2: V3, p3: V3, vec2: V3) -> V3 {
+    let (vec1, _) = (p2 - p1).normalize_or_zero();
+    let cp = vec1.cross(vec2);
+    let denom = cp.norm_sqr();
+    if equal_within_error(denom, 0.0) {
+        return NAN3;
+    }
+    let d = p3 - p1;
+    let t = M33([d.0, vec1.0, cp.0]).det() / denom;
+    p3 + t * vec2
+}
+
 /// `WrapMath::IntersectLineSegPlane`: plane `n·x + d = 0`.
 pub(crate) fn intersect_line_seg_plane(pt1: V3, pt2: V3, plane: V3, d: f64) -> Option<V3> {
     let vec = pt2 - pt1;
@@ -326,4 +341,29 @@ pub(crate) fn intersect_line_seg_plane(pt1: V3, pt2: V3, plane: V3, d: f64) -> O
         return None;
     }
     Some(pt1 + t * vec)
+}
+
+#[cfg(test)]
+mod tests {
+    /// √(fl(x²)) = |x| in binary floating point (relied on by the cylinder's
+    /// tangent adjustment), checked on random significands and exponents.
+    #[test]
+    fn sqrt_of_square_is_abs() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..2_000_000 {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            let mant = 1.0 + (seed >> 12) as f64 / (1u64 << 52) as f64;
+            let e = ((seed % 200) as i32) - 100;
+            let x = mant * 2f64.powi(e) * if seed & 1 == 0 { 1.0 } else { -1.0 };
+            assert_eq!((x * x).sqrt(), x.abs(), "{x:e}");
+        }
+        // significands just below a power of two
+        let mut x = 2.0f64;
+        for _ in 0..1000 {
+            x = f64::from_bits(x.to_bits() - 1);
+            assert_eq!((x * x).sqrt(), x);
+        }
+    }
 }
