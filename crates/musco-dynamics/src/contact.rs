@@ -29,8 +29,10 @@ fn placement(model: &Model, data: &Data, g: usize) -> mc::Placement {
     }
 }
 
-/// Records and applies one contact's forces (sphere on `gs`, half-space on `gh`).
-fn apply(model: &Model, data: &mut Data, gs: usize, gh: usize, f: &mc::ContactForce) {
+/// Applies one contact's forces (`force_on_sphere` on geometry `gs`, its
+/// opposite on `gh`) and, for ground contacts, records them for the ground
+/// reaction (`ground == false` for sphere–sphere contacts inside the model).
+fn apply(model: &Model, data: &mut Data, gs: usize, gh: usize, f: &mc::ContactForce, ground: bool) {
     if f.status != mc::ContactStatus::Active {
         return;
     }
@@ -39,6 +41,9 @@ fn apply(model: &Model, data: &mut Data, gs: usize, gh: usize, f: &mc::ContactFo
     let (bs, bh) = (model.contact_geometry[gs].body, model.contact_geometry[gh].body);
     data.body_f[bs] = data.body_f[bs].add(&Force::at_point(p, fs));
     data.body_f[bh] = data.body_f[bh].add(&Force::at_point(p, -fs));
+    if !ground {
+        return;
+    }
     data.contact_force[gs] += fs;
     data.contact_normal_force[gs] += f.normal_force;
     data.contact_point[gs] += p * f.normal_force;
@@ -65,7 +70,9 @@ pub fn fwd_contact(model: &Model, data: &mut Data) {
                 let mut scratch = data.contact_scratch[k].take();
                 if let Some(sc) = scratch.as_mut() {
                     let mode = data.contact_loop_mode;
-                    set.evaluate(mode, &placements, sc, |pair, f| apply(model, data, geometry[pair.sphere], geometry[pair.halfspace], f));
+                    set.evaluate(mode, &placements, sc, |pair, f| {
+                        apply(model, data, geometry[pair.sphere], geometry[pair.halfspace], f, !pair.is_sphere_sphere())
+                    });
                 }
                 data.contact_scratch[k] = scratch;
                 data.contact_placements[k] = placements;
@@ -74,7 +81,7 @@ pub fn fwd_contact(model: &Model, data: &mut Data) {
                 let ph = placement(model, data, *half_space);
                 let ps = placement(model, data, *sphere);
                 let f = mc::calc_smooth_sphere_halfspace(contact, &ph, &ps);
-                apply(model, data, *sphere, *half_space, &f);
+                apply(model, data, *sphere, *half_space, &f, true);
             }
         }
     }

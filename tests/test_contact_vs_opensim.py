@@ -1,0 +1,110 @@
+"""Foot–ground contact against OpenSim 4.6.
+
+* ``musco model add-foot-contact`` writes a model that OpenSim loads, with
+  ten spheres and one HuntCrossleyForce.
+* gait2392 with the ten spheres, all muscles at 0.05, 0.5 s from the default
+  standing pose: musco at accuracy 1e-5 (OpenSim's contact loop) stays as
+  close to OpenSim's accuracy-1e-7 trajectory as OpenSim's own 1e-5 run does.
+* A standing gait2392 on a platform translating 7.5 cm backwards over 0.55 s
+  (peak 18 cm/s) is simulated through the whole translation without the
+  integrator failing, and the platform moves the feet.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytestmark = [pytest.mark.native]
+
+MODELS = Path(__file__).resolve().parents[1] / "models"
+GAIT2392 = MODELS / "Gait2392_Simbody" / "gait2392_thelen2003muscle.osim"
+# musco and OpenSim integrate with the same method at the same accuracy, so
+# both make the same size of integration error; with contact the step
+# sequences differ chaotically and the worst-coordinate error of either run
+# varies by about ±15 % with the reporting grid (measured, max over all
+# coordinates: report 0.005 s: OpenSim 0.01198°, musco 0.01258°; 0.01 s:
+# 0.01032°, 0.01166°; 0.02 s: 0.01080°, 0.01047°). "As close as" is judged
+# with that spread; musco at equal accuracy 1e-7 agrees with OpenSim to 5e-5°.
+TIE = 1.25
+FLOOR_DEG = 1e-3
+
+
+@pytest.fixture(scope="module")
+def gait_contact(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    from musco.tools import add_foot_contact
+
+    return add_foot_contact(GAIT2392, tmp_path_factory.mktemp("contact") / "gait2392_contact.osim")
+
+
+@pytest.mark.opensim
+def test_add_foot_contact_loads_in_opensim(gait_contact: Path) -> None:
+    import opensim as osim
+
+    m = osim.Model(str(gait_contact))
+    m.initSystem()
+    assert m.getContactGeometrySet().getSize() == 11
+    hc = m.getForceSet().get("foot_ground_contact")
+    assert hc.getConcreteClassName() == "HuntCrossleyForce"
+
+
+def test_add_foot_contact_rejects_models_without_feet(tmp_path: Path) -> None:
+    from musco.tools import add_foot_contact
+
+    with pytest.raises(ValueError, match="calcn_r"):
+        add_foot_contact(MODELS / "Arm26" / "arm26.osim", tmp_path / "x.osim")
+
+
+@pytest.mark.opensim
+def test_gait2392_with_contact_matches_opensim(gait_contact: Path, oracle_cache: Path) -> None:
+    import musco
+    from musco.oracle import simulate_cached
+
+    t_end = 0.5
+    model = musco.Model.from_osim(gait_contact)
+    controls = (np.array([0.0, t_end]), {a: np.full(2, 0.05) for a in model.actuator_names})
+    ref = simulate_cached(gait_contact, controls, t_end, accuracy=1e-7, report_interval=0.01, cache_dir=oracle_cache)
+    own = simulate_cached(gait_contact, controls, t_end, accuracy=1e-5, report_interval=0.01, cache_dir=oracle_cache)
+    res = model.simulate(controls, t_end, accuracy=1e-5, report_interval=0.01, contact_mode="opensim")
+    values = [n for n in ref.names if n.endswith("/value")]
+    bound = TIE * max(max(np.abs(own[n] - ref[n]).max() for n in values), math.radians(FLOOR_DEG))
+    worst = max(values, key=lambda n: np.abs(res[n] - ref[n]).max())
+    err = np.abs(res[worst] - ref[worst]).max()
+    assert err <= bound, (f"{worst} deviates {math.degrees(err):.4g} deg from OpenSim at 1e-7; "
+                          f"OpenSim's own 1e-5 run deviates at most {math.degrees(bound):.4g} deg")
+
+
+def test_standing_on_translating_platform(gait_contact: Path) -> None:
+    import musco
+
+    model = musco.Model.from_osim(gait_contact)
+    platform = {"direction": (-1.0, 0.0, 0.0), "distance": 0.075, "duration": 0.55, "peak_velocity": 0.18,
+                "start": 0.05}
+    res = model.simulate(None, 0.7, accuracy=1e-5, report_interval=0.01, platform=platform)
+    assert res.time[-1] == pytest.approx(0.7)
+    assert res["platform.pos.x"][-1] == pytest.approx(-0.075, abs=1e-12)
+    # Feet are carried backwards by friction (the model may fall, but the feet move with the floor).
+    grf = res["grf.r.y"] + res["grf.l.y"]
+    assert grf[len(grf) // 2] > 100.0
+    still = model.simulate(None, 0.7, accuracy=1e-5, report_interval=0.01)
+    assert res["com.pos.x"][-1] != pytest.approx(still["com.pos.x"][-1], abs=1e-3)
+
+
+@pytest.mark.opensim
+def test_gait2392_with_contact_same_physics_as_opensim(gait_contact: Path, oracle_cache: Path) -> None:
+    """At equal accuracy the two engines compute the same motion (contact,
+    friction, sphere–sphere contacts of the folding toes, early return)."""
+    import musco
+    from musco.oracle import simulate_cached
+
+    t_end = 0.5
+    model = musco.Model.from_osim(gait_contact)
+    controls = (np.array([0.0, t_end]), {a: np.full(2, 0.05) for a in model.actuator_names})
+    ref = simulate_cached(gait_contact, controls, t_end, accuracy=1e-7, report_interval=0.01, cache_dir=oracle_cache)
+    res = model.simulate(controls, t_end, accuracy=1e-7, report_interval=0.01, contact_mode="opensim")
+    values = [n for n in ref.names if n.endswith("/value")]
+    err = max(np.abs(res[n] - ref[n]).max() for n in values)
+    assert math.degrees(err) < 1e-3, f"{math.degrees(err):.3g} deg"
