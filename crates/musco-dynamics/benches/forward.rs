@@ -32,8 +32,8 @@ fn main() {
         init_specs(&m, &mut d);
         d.controls.iter_mut().for_each(|c| *c = 0.5);
         for (i, f) in d.fiber_length.iter_mut().enumerate() {
-            if let musco_model::MuscleModel::Thelen2003(p) = &m.muscles[i].model {
-                *f = p.optimal_fiber_length;
+            if let musco_model::MuscleModel::Thelen2003(t) = &m.muscles[i].model {
+                *f = t.params().optimal_fiber_length;
             }
         }
         let n = 20_000;
@@ -58,7 +58,8 @@ fn main() {
             }
         });
         println!("arm26 fwd_position+fwd_velocity {:8.3} µs", t / n as f64 * 1e6);
-        if let musco_model::MuscleModel::Thelen2003(p) = &m.muscles[0].model {
+        if let musco_model::MuscleModel::Thelen2003(t) = &m.muscles[0].model {
+            let p = t.params();
             let mut acc = 0.0;
             let t = best_of(3, || {
                 for i in 0..n {

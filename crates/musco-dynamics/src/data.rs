@@ -163,7 +163,7 @@ impl Data {
             .muscles
             .iter()
             .map(|m| match &m.model {
-                MuscleModel::Thelen2003(p) => p.default_activation,
+                MuscleModel::Thelen2003(t) => t.params().default_activation,
                 MuscleModel::Millard2012(mm) => mm.params().default_activation,
             })
             .collect();
@@ -171,7 +171,7 @@ impl Data {
             .muscles
             .iter()
             .map(|m| match &m.model {
-                MuscleModel::Thelen2003(p) => p.default_fiber_length,
+                MuscleModel::Thelen2003(t) => t.params().default_fiber_length,
                 MuscleModel::Millard2012(mm) => mm.params().default_fiber_length,
             })
             .collect();

@@ -3,7 +3,6 @@
 
 use crate::data::Data;
 use musco_model::{Model, MuscleModel};
-use musco_muscle::thelen_2003;
 
 /// Whether muscle `m` has an activation state.
 pub fn has_activation_state(model: &Model, m: usize) -> bool {
@@ -27,7 +26,7 @@ pub fn has_fiber_state(model: &Model, m: usize) -> bool {
 pub fn muscle_dynamics(model: &Model, data: &mut Data, m: usize, excitation: f64) {
     match &model.muscles[m].model {
         MuscleModel::Thelen2003(p) => {
-            let o = thelen_2003::calc_derivatives(p, excitation, data.activation[m], data.fiber_length[m], data.mtu_length[m], data.mtu_speed[m]);
+            let o = p.calc_derivatives(excitation, data.activation[m], data.fiber_length[m], data.mtu_length[m], data.mtu_speed[m]);
             data.tendon_force[m] = o.tendon_force;
             data.fiber_velocity[m] = o.fiber_velocity;
             data.activation_dot[m] = o.activation_dot;
@@ -50,7 +49,7 @@ pub fn muscle_dynamics(model: &Model, data: &mut Data, m: usize, excitation: f64
 /// current path length and speed (OpenSim's `computeInitialFiberEquilibrium`).
 pub fn equilibrium(model: &Model, data: &Data, m: usize) -> Result<f64, String> {
     match &model.muscles[m].model {
-        MuscleModel::Thelen2003(p) => thelen_2003::equilibrium_fiber_length(p, data.activation[m], data.mtu_length[m], data.mtu_speed[m])
+        MuscleModel::Thelen2003(p) => p.equilibrium_fiber_length(data.activation[m], data.mtu_length[m], data.mtu_speed[m])
             .map_err(|e| format!("{e:?}")),
         MuscleModel::Millard2012(mm) => {
             mm.equilibrium_fiber_length(data.activation[m], data.mtu_length[m], data.mtu_speed[m]).map_err(|e| format!("{e:?}"))

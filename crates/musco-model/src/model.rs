@@ -194,7 +194,8 @@ pub struct RawObject {
 /// The muscle model a muscle uses, with its validated parameters.
 #[derive(Clone, Debug)]
 pub enum MuscleModel {
-    Thelen2003(musco_muscle::thelen_2003::Thelen2003Params),
+    /// Thelen2003Muscle with its derived constants built once
+    Thelen2003(Box<musco_muscle::thelen_2003::Thelen2003>),
     /// Millard2012EquilibriumMuscle with its curves built once
     Millard2012(Box<musco_muscle::millard_2012::Millard2012>),
 }

@@ -98,7 +98,8 @@ fn thelen(ctx: &Ctx, p: &Props, raw: &[RawProperty], curves: &[RawObject]) -> Re
     t.min_control = p.f64_or("min_control", t.min_control)?;
     t.max_control = p.f64_or("max_control", t.max_control)?;
     t.validate().map_err(|m| p.err(p.node, field_of(&m), m.clone()))?;
-    Ok(MuscleModel::Thelen2003(t))
+    let built = musco_muscle::thelen_2003::Thelen2003::new(t).map_err(|m| p.err(p.node, field_of(&m), m.clone()))?;
+    Ok(MuscleModel::Thelen2003(Box::new(built)))
 }
 
 /// The field named at the start of a validation message ("field: ...").
