@@ -281,74 +281,129 @@ fn spiral_path(
     single_wrap: bool,
     r1: &mut V3,
     r2: &mut V3,
-    mut display: Option<&mut Vec<[f64; 3]>>,
+    display: Option<&mut Vec<[f64; 3]>>,
 ) -> f64 {
-    let sense = if far_side_wrap { -1.0 } else { 1.0 };
-    let mut iterations = 0u32;
+    let mut run = SpiralRun::new(radius, p1, p2, far_side_wrap, single_wrap, *r1, *r2);
+    let done = loop {
+        if let Some(done) = run.step() {
+            break done;
+        }
+    };
+    *r1 = run.r1;
+    *r2 = run.r2;
+    if let Some(buf) = display {
+        buf.clear();
+        for i in 0..done.n_seg {
+            let t = i as f64 / done.n_seg as f64;
+            let w = M33::rotation_about(run.sense * t * done.theta, DN).mul_vec(*r1) + DN * (t * done.axial_dist);
+            buf.push(w.0);
+        }
+    }
+    done.wrap_len
+}
+
+/// Final values of OpenSim's `_make_spiral_path` loop.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct SpiralDone {
+    wrap_len: f64,
+    theta: f64,
+    axial_dist: f64,
+    n_seg: i64,
+}
+
+/// State of OpenSim's `_make_spiral_path` loop, one pass per [`step`].
+///
+/// [`step`]: SpiralRun::step
+#[derive(Clone, Debug)]
+pub(crate) struct SpiralRun {
+    radius: f64,
+    p1: V3,
+    p2: V3,
+    far_side_wrap: bool,
+    single_wrap: bool,
+    sense: f64,
+    pub(crate) r1: V3,
+    pub(crate) r2: V3,
+    iterations: u32,
     // atan2 and the rotations are pure functions of their f64 inputs, and
     // in long refinement runs those inputs repeat bit for bit (only the
-    // tangent points' z changes; θ and the helix fraction t stay put), so
-    // each is cached by the exact bit pattern of its input.
-    let mut atan2_cache: Option<([u64; 2], f64)> = None;
-    let mut rot_cache: [Option<(u64, M33)>; 2] = [None, None];
-    let mut rotation = |slot: usize, angle: f64| -> M33 {
-        match rot_cache[slot] {
+    // tangent points' z changes; θ and often the helix fraction t stay
+    // put), so each is cached by the exact bit pattern of its input.
+    atan2_cache: Option<([u64; 2], f64)>,
+    rot_cache: [Option<(u64, M33)>; 2],
+}
+
+impl SpiralRun {
+    pub(crate) fn new(radius: f64, p1: V3, p2: V3, far_side_wrap: bool, single_wrap: bool, r1: V3, r2: V3) -> Self {
+        SpiralRun {
+            radius,
+            p1,
+            p2,
+            far_side_wrap,
+            single_wrap,
+            sense: if far_side_wrap { -1.0 } else { 1.0 },
+            r1,
+            r2,
+            iterations: 0,
+            atan2_cache: None,
+            rot_cache: [None, None],
+        }
+    }
+
+    #[inline]
+    fn rotation(&mut self, slot: usize, angle: f64) -> M33 {
+        match self.rot_cache[slot] {
             Some((k, m)) if k == angle.to_bits() => m,
             _ => {
                 let m = M33::rotation_about(angle, DN);
-                rot_cache[slot] = Some((angle.to_bits(), m));
+                self.rot_cache[slot] = Some((angle.to_bits(), m));
                 m
             }
         }
-    };
-    loop {
-        let (r1a, _) = closest_point_on_z_line(*r1, P0);
-        let (r2a, _) = closest_point_on_z_line(*r2, P0);
+    }
+
+    /// One pass of the loop: `Some` when OpenSim's loop ends.
+    pub(crate) fn step(&mut self) -> Option<SpiralDone> {
+        let (r1a, _) = closest_point_on_z_line(self.r1, P0);
+        let (r2a, _) = closest_point_on_z_line(self.r2, P0);
         let axial_dist = (r2a - r1a).dot(DN);
-        let uu = *r1 - r1a;
-        let vv = *r2 - r2a;
+        let uu = self.r1 - r1a;
+        let vv = self.r2 - r2a;
         let (ay, ax) = (uu.cross(vv).dot(DN), uu.dot(vv));
         let key = [ay.to_bits(), ax.to_bits()];
-        let mut theta = match atan2_cache {
+        let mut theta = match self.atan2_cache {
             Some((k, v)) if k == key => v,
             _ => {
                 let v = ay.atan2(ax);
-                atan2_cache = Some((key, v));
+                self.atan2_cache = Some((key, v));
                 v
             }
         };
-        if far_side_wrap {
+        if self.far_side_wrap {
             theta = 2.0 * std::f64::consts::PI - theta;
         }
-        let x = radius * theta;
+        let x = self.radius * theta;
         let y = axial_dist;
         let wrap_len = (x * x + y * y).sqrt();
 
         let n_seg = helix_segments(wrap_len);
         // Tangency adjustment uses the second sample of the helix.
-        if n_seg > 1 && iterations < MAX_ITERATIONS && !single_wrap {
+        if n_seg > 1 && self.iterations < MAX_ITERATIONS && !self.single_wrap {
             let t = if (n_seg as usize) < INV_N.len() { INV_N[n_seg as usize] } else { 1.0 / n_seg as f64 };
-            let w = rotation(0, sense * t * theta).mul_vec(*r1) + DN * (t * axial_dist);
-            let adj1 = adjust_tangent_point(p1, r1, w);
+            let sense = self.sense;
+            let w = self.rotation(0, sense * t * theta).mul_vec(self.r1) + DN * (t * axial_dist);
+            let adj1 = adjust_tangent_point(self.p1, &mut self.r1, w);
             // Evaluated with the (possibly) updated r1, as OpenSim's lambda
             // captures r1 by reference.
             let t2 = 1.0 - t;
-            let w2 = rotation(1, sense * t2 * theta).mul_vec(*r1) + DN * (t2 * axial_dist);
-            let adj2 = adjust_tangent_point(p2, r2, w2);
+            let w2 = self.rotation(1, sense * t2 * theta).mul_vec(self.r1) + DN * (t2 * axial_dist);
+            let adj2 = adjust_tangent_point(self.p2, &mut self.r2, w2);
             if adj1 || adj2 {
-                iterations += 1;
-                continue;
+                self.iterations += 1;
+                return None;
             }
         }
-        if let Some(buf) = display.as_deref_mut() {
-            buf.clear();
-            for i in 0..n_seg {
-                let t = i as f64 / n_seg as f64;
-                let w = M33::rotation_about(sense * t * theta, DN).mul_vec(*r1) + DN * (t * axial_dist);
-                buf.push(w.0);
-            }
-        }
-        return wrap_len;
+        Some(SpiralDone { wrap_len, theta, axial_dist, n_seg })
     }
 }
 
@@ -371,9 +426,10 @@ const INV_N: [f64; 1024] = {
 fn helix_segments(wrap_len: f64) -> i64 {
     let q = wrap_len * 500.0;
     if (0.0..1e6).contains(&q) {
-        let f = q - q.floor();
+        let n = q as i64; // ⌊q⌋ for 0 ≤ q < 1e6
+        let f = q - n as f64;
         if f > 1e-6 && f < 1.0 - 1e-6 {
-            return (q as i64).max(1);
+            return n.max(1);
         }
     }
     ((wrap_len / 0.002) as i64).max(1)
@@ -444,5 +500,52 @@ mod tests {
             assert_eq!(x.to_bits(), (1.0 / n as f64).to_bits());
         }
         assert_eq!(helix_segments(f64::NAN), 1);
+    }
+}
+
+#[cfg(test)]
+mod timing {
+    use super::*;
+
+    /// One arm26 TRIlongglen refinement that runs all 100 steps (tangent
+    /// points drifting along the axis), and its sensitivity to a one-ulp
+    /// change of the start point (why the loop is kept bit-exact).
+    /// `cargo test --release -p musco-wrap spiral_timing -- --ignored --nocapture`
+    #[test]
+    #[ignore]
+    fn spiral_timing() {
+        let p1 = V3([-0.025906673654830428, -0.011691216256061704, -0.004551952671603162]);
+        let p2 = V3([-0.0846227862799242, -0.10655858832278292, -0.05135917661551674]);
+        let r = wrap_line(0.003, 0.03, 0, 1, true, p1, p2, None);
+        let run0 = SpiralRun::new(0.003, p1, p2, false, false, r.r1, r.r2);
+        let mut best = f64::INFINITY;
+        for _ in 0..50 {
+            let t = std::time::Instant::now();
+            for _ in 0..10 {
+                let mut run = run0.clone();
+                while run.step().is_none() {}
+                std::hint::black_box(run.r1);
+            }
+            best = best.min(t.elapsed().as_secs_f64() * 1e9 / 10.0);
+        }
+        let mut x = run0.clone();
+        let dx = loop {
+            if let Some(d) = x.step() {
+                break d;
+            }
+        };
+        let mut y = run0.clone();
+        y.r1[2] = f64::from_bits(y.r1[2].to_bits() + 1);
+        let dy = loop {
+            if let Some(d) = y.step() {
+                break d;
+            }
+        };
+        println!(
+            "refinement: {best:.0} ns ({} steps); 1-ulp start change moves r1 by {:.1e}, length by {:.1e}",
+            x.iterations,
+            (x.r1 - y.r1).norm(),
+            dx.wrap_len - dy.wrap_len
+        );
     }
 }

@@ -66,6 +66,19 @@ impl PrevPoint<'_> {
     }
 }
 
+/// [`TT`] followed by copies of its last sample's value (298/300), so that
+/// SIMD chunks can load past the end: padding lanes repeat the last sample.
+const TT_PADDED: [f64; NUM_FAN_SAMPLES + 32] = {
+    let mut t = [0.0; NUM_FAN_SAMPLES + 32];
+    let mut i = 0;
+    while i < NUM_FAN_SAMPLES + 32 {
+        let j = if i < NUM_FAN_SAMPLES - 2 { i } else { NUM_FAN_SAMPLES - 2 };
+        t[i] = j as f64 / NUM_FAN_SAMPLES as f64;
+        i += 1;
+    }
+    t
+};
+
 /// Σ_{i=1}^{298} unit(c_i − s_i) in OpenSim's order, where c_i is the
 /// closest point to the sample s_i (or, if that Newton iteration does not
 /// converge, the previous sample's closest point; `prev()` is the value
@@ -291,11 +304,7 @@ mod avx512 {
             let mut c2w2 = [s.zero(); K];
             let mut ok = true;
             for k in 0..K {
-                let mut tt = [0.0f64; 8];
-                for (l, x) in tt.iter_mut().enumerate() {
-                    *x = TT[first + (8 * k + l).min(n - 1)];
-                }
-                let tt = s.load(&tt);
+                let tt = s.load8(&TT_PADDED[first + 8 * k..]);
                 // sv = r1 + tt·r1r2 (component: r1 + r1r2·tt)
                 let u = s.add(s.splat(r1[0]), s.mul(s.splat(r1r2[0]), tt));
                 let v = s.add(s.splat(r1[1]), s.mul(s.splat(r1r2[1]), tt));
@@ -446,12 +455,6 @@ mod avx512 {
         #[target_feature(enable = "avx512f")]
         fn splat(self, x: f64) -> __m512d {
             _mm512_set1_pd(x)
-        }
-        #[inline]
-        #[target_feature(enable = "avx512f")]
-        fn load(self, x: &[f64; 8]) -> __m512d {
-            // SAFETY: 8 readable f64.
-            unsafe { _mm512_loadu_pd(x.as_ptr()) }
         }
         #[inline]
         #[target_feature(enable = "avx512f")]

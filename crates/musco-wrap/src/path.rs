@@ -177,6 +177,9 @@ struct MemoEntry {
 }
 
 impl Memo {
+    /// `lookup`: a result may exist (not in the first pass); `store`: a
+    /// later pass may ask again (the path has several PathWraps).
+    #[allow(clippy::too_many_arguments)]
     fn wrap_segment(
         &mut self,
         wrap: usize,
@@ -185,15 +188,21 @@ impl Memo {
         p2: Vec3,
         single_wrap: bool,
         previous: &PreviousWrap,
+        lookup: bool,
+        store: bool,
     ) -> SegmentWrap {
         if quick_no_wrap(&spec.surface, p1, p2) {
             return SegmentWrap::no_wrap(previous);
+        }
+        if !lookup && !store {
+            return wrap_segment(&spec.surface, spec.method, p1, p2, single_wrap, previous, None);
         }
         let ellipsoid = matches!(spec.surface.geometry, WrapGeometry::Ellipsoid { .. });
         let c1 = if ellipsoid { previous.c1 } else { [0.0; 3] };
         let b = |x: f64| x.to_bits();
         let key = [b(p1[0]), b(p1[1]), b(p1[2]), b(p2[0]), b(p2[1]), b(p2[2]), b(c1[0]), b(c1[1]), b(c1[2])];
-        if let Some(e) = self.entries.iter().find(|e| e.wrap == wrap && e.key == key) {
+        let same = |e: &MemoEntry| e.wrap == wrap && e.key.iter().zip(&key).fold(0, |acc, (x, y)| acc | (x ^ y)) == 0;
+        if let Some(e) = self.entries.iter().find(|e| lookup && same(e)) {
             let mut r = e.result;
             if !ellipsoid {
                 r.c1 = previous.c1;
@@ -201,7 +210,9 @@ impl Memo {
             return r;
         }
         let result = wrap_segment(&spec.surface, spec.method, p1, p2, single_wrap, previous, None);
-        self.entries.push(MemoEntry { wrap, key, result });
+        if store {
+            self.entries.push(MemoEntry { wrap, key, result });
+        }
         result
     }
 }
@@ -475,7 +486,7 @@ fn apply_wrap_objects(input: &[PathPointInput], set_len: usize, cache: &mut Wrap
                     let p1 = pose.to_local(work.fresh(pt1));
                     let p2 = pose.to_local(work.fresh(pt2));
                     let prev = cache.previous[w];
-                    let sw = work.memo.wrap_segment(w, spec, p1, p2, single_wrap, &prev);
+                    let sw = work.memo.wrap_segment(w, spec, p1, p2, single_wrap, &prev, kk > 0, max_iterations > 1);
                     res = sw.status;
                     match sw.status {
                         WrapStatus::MandatoryWrap => {
