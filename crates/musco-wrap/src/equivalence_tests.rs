@@ -282,3 +282,73 @@ fn equivalence_random_segments() {
     println!("[random segments] outcomes {s:?}");
     dev.report("random segments");
 }
+
+/// The cheap NoWrap proofs (`quick_no_wrap`) against the oracle, on segments
+/// concentrated near their margins: lines passing the cylinder axis or the
+/// ellipsoid's bounding sphere/box at (1 ± 1e-3..1e-7)× the critical
+/// distance, end points just beyond the box faces, nearly axis-parallel
+/// segments. Whenever the proof fires, the oracle must report NoWrap.
+#[test]
+fn quick_no_wrap_is_sound() {
+    let mut rng = Rng(0xA076_1D64_78BD_642F);
+    let quadrants =
+        [Quadrant::All, Quadrant::NegX, Quadrant::PosX, Quadrant::NegY, Quadrant::PosY, Quadrant::NegZ, Quadrant::PosZ];
+    let (mut fired, mut total) = (0usize, 0usize);
+    for case in 0..200_000 {
+        let q = quadrants[(rng.next_u64() % 7) as usize];
+        let size = rng.uni(0.003, 0.05);
+        let closeness = 1.0 + [1e-3, 1e-5, 1e-7, -1e-7, 2e-6][(rng.next_u64() % 5) as usize];
+        let d = rng.unit3();
+        let (surface, p1, p2) = if case % 2 == 0 {
+            // cylinder: a line at distance ρ from the axis
+            let radius = size;
+            let length = size * rng.uni(1.0, 20.0);
+            let rho = radius * closeness * if rng.next_u64().is_multiple_of(4) { 1.0 + 1e-6 } else { 1.0 };
+            let dir = if rng.next_u64().is_multiple_of(5) { [1e-4 * d[0], 1e-4 * d[1], 1.0] } else { d };
+            // foot point at distance rho from the axis, ⟂ to dir's horizontal part
+            let h = (dir[0] * dir[0] + dir[1] * dir[1]).sqrt().max(1e-300);
+            let perp = [-dir[1] / h, dir[0] / h];
+            let foot = [rho * perp[0], rho * perp[1], rng.uni(-length, length)];
+            let (s1, s2) = (rng.uni(-3.0, 3.0) * size, rng.uni(-3.0, 3.0) * size);
+            let p1 = [foot[0] + s1 * dir[0], foot[1] + s1 * dir[1], foot[2] + s1 * dir[2]];
+            let p2 = [foot[0] + s2 * dir[0], foot[1] + s2 * dir[1], foot[2] + s2 * dir[2]];
+            (WrapSurface { geometry: WrapGeometry::Cylinder { radius, length }, quadrant: q, active: true }, p1, p2)
+        } else {
+            let dims = [size, size * rng.uni(0.4, 1.0), size * rng.uni(0.4, 1.0)];
+            let amax = dims[0].max(dims[1]).max(dims[2]);
+            let (p1, p2) = if case % 4 == 1 {
+                // line at distance ≈ (1 + 1e-3)·amax·closeness from the centre
+                let n = rng.unit3();
+                let mut v = [n[1] * d[2] - n[2] * d[1], n[2] * d[0] - n[0] * d[2], n[0] * d[1] - n[1] * d[0]];
+                let vn = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                v = [v[0] / vn, v[1] / vn, v[2] / vn];
+                let r = amax * (1.0 + 1e-3) * closeness;
+                let foot = [r * v[0], r * v[1], r * v[2]];
+                let (s1, s2) = (rng.uni(-4.0, 4.0) * size, rng.uni(-4.0, 4.0) * size);
+                (
+                    [foot[0] + s1 * d[0], foot[1] + s1 * d[1], foot[2] + s1 * d[2]],
+                    [foot[0] + s2 * d[0], foot[1] + s2 * d[1], foot[2] + s2 * d[2]],
+                )
+            } else {
+                // both end points just beyond a face of the box
+                let i = (rng.next_u64() % 3) as usize;
+                let sgn = if rng.next_u64().is_multiple_of(2) { 1.0 } else { -1.0 };
+                let mut p1 = [rng.uni(-2.0, 2.0) * size, rng.uni(-2.0, 2.0) * size, rng.uni(-2.0, 2.0) * size];
+                let mut p2 = [rng.uni(-2.0, 2.0) * size, rng.uni(-2.0, 2.0) * size, rng.uni(-2.0, 2.0) * size];
+                p1[i] = sgn * dims[i] * (1.0 + 1e-3) * closeness;
+                p2[i] = sgn * dims[i] * (1.0 + 1e-3) * closeness * rng.uni(1.0, 3.0);
+                (p1, p2)
+            };
+            (WrapSurface { geometry: WrapGeometry::Ellipsoid { dimensions: dims }, quadrant: q, active: true }, p1, p2)
+        };
+        total += 1;
+        if crate::quick_no_wrap(&surface, p1, p2) {
+            fired += 1;
+            let prev = PreviousWrap::default();
+            let b = oracle::wrap_segment(&surface, WrapMethod::Hybrid, p1, p2, false, &prev, None);
+            assert_eq!(b.status, WrapStatus::NoWrap, "case {case}: {surface:?} {p1:?} {p2:?}");
+        }
+    }
+    println!("[quick NoWrap] fired on {fired} of {total} near-margin segments, oracle agreed on all");
+    assert!(fired > total / 10);
+}

@@ -168,6 +168,44 @@
 //! * Parallel lines in `WrapMath::IntersectLines` leave OpenSim's outputs
 //!   uninitialised; NaN is used here.
 //!
+//! ## Performance, and why it stays bit-exact
+//!
+//! Several of OpenSim's iterations stop at loose tolerances, so their
+//! results are defined by the exact iterate sequence, not by the converged
+//! solution: `findClosestPoint` stops at |f| < 1e-9 on a degree-6
+//! polynomial that, for spheroids (b = c, both arm26 ellipsoids), has the
+//! double root −b² next to the wanted one (OpenSim's fan closest points are
+//! then off by up to ~3e-6 normalised units; exact ones move arm26 lengths
+//! by up to ~6e-5 m); `calcTangentPoint` stops at Σe² ≤ 1e-8; the
+//! cylinder's tangency refinement often runs its 100 steps with the tangent
+//! points drifting along the axis, amplifying a one-ulp change of its start
+//! ~1000× in absolute terms. Faster solvers, warm starts or reformulated
+//! arithmetic would therefore change results far beyond 1e-12 m. The
+//! implementation keeps OpenSim's operations and order and gains speed by
+//! (each verified bit for bit against the pre-optimisation code kept in
+//! `src/oracle`, see `src/equivalence_tests.rs`):
+//! * running the 298 fan samples' Newton iterations in lock step, 24 at a
+//!   time with AVX-512 (run-time detected; AVX2 and portable fallbacks),
+//!   with a spheroid specialisation (`fan.rs`);
+//! * proving NoWrap cheaply for segments clear of the surface (with margins
+//!   ≫ rounding; `cylinder::quick_no_wrap`, `ellipsoid::segment_clear_of_ellipsoid`);
+//! * memoising segment wraps within one `compute_path` (passes ≥ 2 retry
+//!   bit-identical segments);
+//! * computing only what is used (OpenSim's unused "Frans" closest points,
+//!   `IntersectLines` outputs), reusing bit-identical intermediate values
+//!   (norms, the tangent-point Jacobian columns), caching pure functions by
+//!   input bits (atan2, rotations in the refinement), deciding comparisons of
+//!   `acos` values and `1 − x^100` without calling libm where a rigorous
+//!   bound settles them, and a register-resident 4×4 inverse.
+//!
+//! The one deliberate exception is the ellipsoid's arc polyline
+//! (`CalcDistanceOnEllipsoid` without display output), whose sine/cosine
+//! come from a vectorisable polynomial (≤ 1 ulp, not always libm's last
+//! bit): arc lengths move by ~1e-16 relative (≤ 1.1e-16 m on all reference
+//! data); nothing iterates on them.
+//!
+//! `benches/compute_path.rs` replays the arm26 reference poses.
+//!
 //! ## Verification
 //!
 //! `tests/opensim_reference.rs` and `tests/opensim_dynamics.rs` replay data
