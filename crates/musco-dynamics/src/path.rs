@@ -142,16 +142,25 @@ pub fn eval_path(model: &Model, data: &mut Data, m: usize) {
             }
         };
         let R = data.body_r[pt.body];
-        let pg = v3(data.body_p[pt.body] + R.mul_vec(loc_b));
+        let pgv = data.body_p[pt.body] + R.mul_vec(loc_b);
+        let pg = v3(pgv);
         let j = pd.moving.len();
         if direct {
+            // No wrapping: the point is final; its velocity now.
+            let mut v = data.body_v[pt.body].point_velocity(pgv);
+            if let Some(ms) = moving {
+                v += R.mul_vec(ms.vel_b);
+            }
+            pd.vels[pd.out.points.len()] = v.0;
             pd.out.points.push(mw::PathPoint { kind: mw::PointKind::Path(j), position: pg, attachment: pg, body: pt.body });
         } else {
             pd.input.push(mw::PathPointInput { position: pg, body: pt.body, set_index: i });
         }
         pd.moving.push(moving);
     }
-    if !direct {
+    let npts = if direct {
+        pd.out.points.len()
+    } else {
         for (k, w) in path.wraps.iter().enumerate() {
             let wo = &model.wrap_objects[w.wrap_object];
             let R = data.body_r[wo.body].mul_mat(&wo.x_bw.r);
@@ -159,21 +168,22 @@ pub fn eval_path(model: &Model, data: &mut Data, m: usize) {
             pd.poses[k] = mw::Pose { rotation: R.0, origin: p.0 };
         }
         mw::compute_path(&pd.input, path.points.len(), &pd.specs, &pd.poses, &mut pd.cache, &mut pd.out);
-    }
-    // Velocities of the path's points, evaluated where each point is
-    // attached now (OpenSim's tangent points may keep a frozen `position`
-    // for lengths and directions).
-    let npts = pd.out.points.len();
-    for i in 0..npts {
-        let pp = pd.out.points[i];
-        let mut v = data.body_v[pp.body].point_velocity(from3(pp.attachment));
-        if let mw::PointKind::Path(j) = pp.kind {
-            if let Some(ms) = pd.moving[j] {
-                v += data.body_r[pp.body].mul_vec(ms.vel_b);
+        // Velocities of the path's points, evaluated where each point is
+        // attached now (OpenSim's tangent points may keep a frozen
+        // `position` for lengths and directions).
+        let npts = pd.out.points.len();
+        for i in 0..npts {
+            let pp = pd.out.points[i];
+            let mut v = data.body_v[pp.body].point_velocity(from3(pp.attachment));
+            if let mw::PointKind::Path(j) = pp.kind {
+                if let Some(ms) = pd.moving[j] {
+                    v += data.body_r[pp.body].mul_vec(ms.vel_b);
+                }
             }
+            pd.vels[i] = v.0;
         }
-        pd.vels[i] = v.0;
-    }
+        npts
+    };
     // One pass over the segments: directions (for forces), length, speed.
     let mut length = 0.0;
     let mut speed = 0.0;
