@@ -8,7 +8,7 @@
 #![allow(non_snake_case)]
 
 use crate::data::Data;
-use crate::linalg::{cholesky, cholesky_solve, ltl_solve};
+use crate::linalg::{cholesky, cholesky_solve};
 use musco_model::Model;
 
 /// Number of constraint rows of a model.
@@ -47,7 +47,7 @@ fn for_each_row(model: &Model, data: &Data, mut row: impl FnMut(usize, &[(usize,
 pub fn solve_constrained(model: &Model, data: &mut Data) -> bool {
     let nq = model.nq();
     let nc = data.gb.len();
-    ltl_solve(&data.L, nq, &data.dof_perm, &data.dof_parent, &mut data.qdd, &mut data.dof_work);
+    data.L.solve(&mut data.qdd);
     if nc == 0 {
         return true;
     }
@@ -57,7 +57,7 @@ pub fn solve_constrained(model: &Model, data: &mut Data) -> bool {
         for k in 0..nq {
             data.tmp[k] = data.G[r * nq + k];
         }
-        ltl_solve(&data.L, nq, &data.dof_perm, &data.dof_parent, &mut data.tmp, &mut data.dof_work);
+        data.L.solve(&mut data.tmp);
         for k in 0..nq {
             data.Y[k * nc + r] = data.tmp[k];
         }

@@ -98,14 +98,8 @@ pub struct Data {
     pub body_a: Vec<Motion>,
     /// body net forces, workspace (nb)
     pub body_fnet: Vec<Force>,
-    /// tree-sparse factor of M = LᵀL, tree DOF order (nq×nq)
-    pub L: Vec<f64>,
-    /// coordinate of each tree-ordered DOF (nq)
-    pub dof_perm: Vec<usize>,
-    /// parent of each tree-ordered DOF, usize::MAX for none (nq)
-    pub dof_parent: Vec<usize>,
-    /// scratch for the sparse solves (nq)
-    pub dof_work: Vec<f64>,
+    /// tree-sparse factor of M = LᵀL
+    pub L: crate::linalg::TreeFactor,
     /// constraint Jacobian rows (nc×nq)
     pub G: Vec<f64>,
     /// constraint acceleration right-hand side (nc)
@@ -210,10 +204,7 @@ impl Data {
             bias: vec![0.0; nq],
             body_a: vec![Motion::ZERO; nb],
             body_fnet: vec![Force::ZERO; nb],
-            L: vec![0.0; nq * nq],
-            dof_perm: crate::linalg::dof_tree(model).0,
-            dof_parent: crate::linalg::dof_tree(model).1,
-            dof_work: vec![0.0; nq],
+            L: crate::linalg::TreeFactor::new(model),
             G: vec![0.0; nc * nq],
             gb: vec![0.0; nc],
             Y: vec![0.0; nq * nc],

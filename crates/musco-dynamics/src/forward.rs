@@ -6,7 +6,6 @@ use crate::constraints::solve_constrained;
 use crate::crba::{body_inertias, crba};
 use crate::data::Data;
 use crate::kinematics::{fwd_position, fwd_velocity};
-use crate::linalg::ltl_factor;
 use crate::muscle::muscle_dynamics;
 use crate::path::{apply_tension, eval_path};
 use crate::rnea::rnea;
@@ -70,7 +69,7 @@ pub fn forward_dynamics(model: &Model, data: &mut Data) -> Result<(), DynamicsEr
     for k in 0..nq {
         data.qdd[k] = data.tau[k] - data.bias[k];
     }
-    if !ltl_factor(&data.M, &mut data.L, nq, &data.dof_perm, &data.dof_parent) {
+    if !data.L.factor(&data.M) {
         return Err(DynamicsError::SingularMassMatrix { t: data.t });
     }
     if !solve_constrained(model, data) {

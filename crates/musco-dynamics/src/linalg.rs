@@ -46,79 +46,125 @@ pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
 
 /// Sparse factorisation of a joint-space inertia matrix of a kinematic
 /// tree, M = LᵀL, without fill-in (Featherstone, "Efficient factorization of
-/// the joint-space inertia matrix for branched kinematic trees", IJRR 2005).
-///
-/// `perm[k]` is the coordinate of tree-ordered DOF k and `parent[k]` the
-/// tree-ordered DOF it hangs from (`usize::MAX` for none), with
-/// `parent[k] < k`. `l` (n×n, row-major, tree order) receives L in its lower
-/// triangle along each DOF's ancestor chain. Returns false if M is not
-/// positive definite.
-pub fn ltl_factor(m: &[f64], l: &mut [f64], n: usize, perm: &[usize], parent: &[usize]) -> bool {
-    for a in 0..n {
-        // Only the ancestor chain of each DOF is needed.
-        let mut b = a;
-        loop {
-            l[a * n + b] = m[perm[a] * n + perm[b]];
-            b = parent[b];
-            if b == usize::MAX {
-                break;
-            }
-        }
-    }
-    for k in (0..n).rev() {
-        let d = l[k * n + k];
-        if !(d > 0.0) {
-            return false;
-        }
-        let a = d.sqrt();
-        l[k * n + k] = a;
-        let mut i = parent[k];
-        while i != usize::MAX {
-            l[k * n + i] /= a;
-            i = parent[i];
-        }
-        let mut i = parent[k];
-        while i != usize::MAX {
-            let lki = l[k * n + i];
-            let mut j = i;
-            while j != usize::MAX {
-                l[i * n + j] -= lki * l[k * n + j];
-                j = parent[j];
-            }
-            i = parent[i];
-        }
-    }
-    true
+/// the joint-space inertia matrix for branched kinematic trees", IJRR 2005),
+/// with each row of L stored compressed along its DOF's ancestor chain so
+/// that every update is a contiguous slice operation.
+#[derive(Clone, Debug)]
+pub struct TreeFactor {
+    /// coordinate of each tree-ordered DOF
+    pub perm: Vec<usize>,
+    /// start of each DOF's row in `values` / `anc`
+    offset: Vec<usize>,
+    /// number of ancestors of each DOF
+    depth: Vec<usize>,
+    /// ancestors of each DOF, nearest first (tree indices), `depth[k]` entries at `offset[k] - k`
+    anc: Vec<usize>,
+    /// row k: [L_kk, L_k,anc0, L_k,anc1, ...]
+    values: Vec<f64>,
+    /// scratch (n)
+    work: Vec<f64>,
 }
 
-/// Solves M·x = b with the factor of [`ltl_factor`]; `x` holds b in
-/// coordinate order on entry and x on exit; `w` is scratch (n).
-pub fn ltl_solve(l: &[f64], n: usize, perm: &[usize], parent: &[usize], x: &mut [f64], w: &mut [f64]) {
-    for k in 0..n {
-        w[k] = x[perm[k]];
-    }
-    // Lᵀ y = b, from the leaves up.
-    for k in (0..n).rev() {
-        w[k] /= l[k * n + k];
-        let yk = w[k];
-        let mut i = parent[k];
-        while i != usize::MAX {
-            w[i] -= l[k * n + i] * yk;
-            i = parent[i];
+impl TreeFactor {
+    /// The factor's structure for a model (DOFs in tree order).
+    pub fn new(model: &musco_model::Model) -> TreeFactor {
+        let (perm, parent) = dof_tree(model);
+        let n = perm.len();
+        let mut depth = vec![0; n];
+        let mut offset = vec![0; n];
+        let mut anc = Vec::new();
+        let mut total = 0;
+        for k in 0..n {
+            offset[k] = total;
+            let mut i = parent[k];
+            while i != usize::MAX {
+                anc.push(i);
+                depth[k] += 1;
+                i = parent[i];
+            }
+            total += 1 + depth[k];
         }
+        TreeFactor { perm, offset, depth, anc, values: vec![0.0; total], work: vec![0.0; n] }
     }
-    // L x = y, from the root down.
-    for k in 0..n {
-        let mut s = w[k];
-        let mut i = parent[k];
-        while i != usize::MAX {
-            s -= l[k * n + i] * w[i];
-            i = parent[i];
+
+    #[inline]
+    fn anc_of(&self, k: usize) -> &[usize] {
+        let start = self.offset[k] - k;
+        &self.anc[start..start + self.depth[k]]
+    }
+
+    /// Factors `m` (n×n, row-major, coordinate order). Returns false if M is
+    /// not positive definite.
+    pub fn factor(&mut self, m: &[f64]) -> bool {
+        let n = self.perm.len();
+        for k in 0..n {
+            let o = self.offset[k];
+            let pk = self.perm[k];
+            self.values[o] = m[pk * n + pk];
+            let start = self.offset[k] - k;
+            for t in 0..self.depth[k] {
+                let j = self.anc[start + t];
+                self.values[o + 1 + t] = m[pk * n + self.perm[j]];
+            }
         }
-        w[k] = s / l[k * n + k];
+        for k in (0..n).rev() {
+            let (o, d) = (self.offset[k], self.depth[k]);
+            let dkk = self.values[o];
+            if !(dkk > 0.0) {
+                return false;
+            }
+            let a = dkk.sqrt();
+            self.values[o] = a;
+            let inv = 1.0 / a;
+            for v in &mut self.values[o + 1..o + 1 + d] {
+                *v *= inv;
+            }
+            let start = o - k;
+            for idx in 0..d {
+                let i = self.anc[start + idx];
+                let oi = self.offset[i];
+                let len = d - idx;
+                // row_i[0..len] −= L_ki · row_k[1+idx ..= d]
+                let (lo, hi) = self.values.split_at_mut(o);
+                let rk = &hi[1 + idx..1 + d];
+                let lki = rk[0];
+                for (x, y) in lo[oi..oi + len].iter_mut().zip(rk) {
+                    *x -= lki * y;
+                }
+            }
+        }
+        true
     }
-    for k in 0..n {
-        x[perm[k]] = w[k];
+
+    /// Solves M·x = b in place (b and x in coordinate order).
+    pub fn solve(&mut self, x: &mut [f64]) {
+        let n = self.perm.len();
+        let mut w = std::mem::take(&mut self.work);
+        for k in 0..n {
+            w[k] = x[self.perm[k]];
+        }
+        // Lᵀ y = b, from the leaves up.
+        for k in (0..n).rev() {
+            let o = self.offset[k];
+            w[k] /= self.values[o];
+            let yk = w[k];
+            for (t, &i) in self.anc_of(k).iter().enumerate() {
+                w[i] -= self.values[o + 1 + t] * yk;
+            }
+        }
+        // L x = y, from the root down.
+        for k in 0..n {
+            let o = self.offset[k];
+            let mut acc = w[k];
+            for (t, &i) in self.anc_of(k).iter().enumerate() {
+                acc -= self.values[o + 1 + t] * w[i];
+            }
+            w[k] = acc / self.values[o];
+        }
+        for k in 0..n {
+            x[self.perm[k]] = w[k];
+        }
+        self.work = w;
     }
 }
 
@@ -145,29 +191,37 @@ mod tests {
     use super::*;
 
     #[test]
-    fn ltl_solves_a_branched_tree_system() {
-        // DOFs: 0 root, 1 and 2 children of 0, 3 child of 2; coordinates permuted.
-        let parent = [usize::MAX, 0, 0, 2];
-        let perm = [2, 0, 3, 1];
-        let n = 4;
-        // M built as JᵀJ-like SPD with the tree pattern (nonzero only for ancestor pairs).
-        let mut mt = [[4.0, 1.0, 0.5, 0.2], [1.0, 3.0, 0.0, 0.0], [0.5, 0.0, 2.5, 0.3], [0.2, 0.0, 0.3, 1.5]];
-        mt[1][2] = 0.0;
-        let mut m = vec![0.0; 16];
-        for a in 0..n {
-            for b in 0..n {
-                m[perm[a] * n + perm[b]] = mt[a][b];
+    fn tree_factor_solves_the_mass_matrix_of_branched_models() {
+        use crate::crba::{body_inertias, crba};
+        use crate::kinematics::fwd_position;
+        for rel in ["Leg6Dof9Musc/leg6dof9musc.osim", "Arm26/arm26.osim", "DoublePendulum/double_pendulum.osim"] {
+            let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../models").join(rel);
+            let m = musco_model::Model::from_osim_file(&p).unwrap();
+            let mut d = crate::Data::new(&m);
+            for (i, q) in d.q.iter_mut().enumerate() {
+                *q = 0.1 + 0.05 * i as f64;
             }
-        }
-        let mut l = vec![0.0; 16];
-        assert!(ltl_factor(&m, &mut l, n, &perm, &parent));
-        let b = [1.0, -2.0, 0.5, 3.0];
-        let mut x = b;
-        let mut w = [0.0; 4];
-        ltl_solve(&l, n, &perm, &parent, &mut x, &mut w);
-        for i in 0..n {
-            let r: f64 = (0..n).map(|j| m[i * n + j] * x[j]).sum();
-            assert!((r - b[i]).abs() < 1e-12, "row {i}: {r} vs {}", b[i]);
+            fwd_position(&m, &mut d);
+            body_inertias(&m, &mut d);
+            crba(&m, &mut d);
+            let n = m.nq();
+            let mut f = TreeFactor::new(&m);
+            assert!(f.factor(&d.M));
+            let b: Vec<f64> = (0..n).map(|i| 1.0 - 0.3 * i as f64).collect();
+            let mut x = b.clone();
+            f.solve(&mut x);
+            for i in 0..n {
+                let r: f64 = (0..n).map(|j| d.M[i * n + j] * x[j]).sum();
+                assert!((r - b[i]).abs() < 1e-10 * (1.0 + b[i].abs()), "{rel} row {i}: {r} vs {}", b[i]);
+            }
+            // Same answer as dense Cholesky.
+            let mut l = vec![0.0; n * n];
+            assert!(cholesky(&d.M, &mut l, n));
+            let mut y = b.clone();
+            cholesky_solve(&l, n, &mut y);
+            for i in 0..n {
+                assert!((x[i] - y[i]).abs() < 1e-9 * (1.0 + y[i].abs()));
+            }
         }
     }
 }
