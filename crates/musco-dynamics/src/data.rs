@@ -74,6 +74,9 @@ pub struct Data {
     pub body_f: Vec<Force>,
     /// applied generalised forces [N·m or N] (nq)
     pub tau: Vec<f64>,
+    /// input: external force on each body at its centre of mass, ground axes [N] (nb);
+    /// disturbances and FMU `force.<body>.*` inputs (held until changed)
+    pub applied_force: Vec<Vec3>,
     /// muscle path lengths [m] (na)
     pub mtu_length: Vec<f64>,
     /// muscle path lengthening speeds [m/s] (na)
@@ -193,6 +196,7 @@ impl Data {
             joint_c: vec![Motion::ZERO; nj],
             body_f: vec![Force::ZERO; nb],
             tau: vec![0.0; nq],
+            applied_force: vec![Vec3::ZERO; nb],
             mtu_length: vec![0.0; na],
             mtu_speed: vec![0.0; na],
             tendon_force: vec![0.0; na],

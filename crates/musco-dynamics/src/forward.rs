@@ -37,6 +37,14 @@ pub fn fwd_forces(model: &Model, data: &mut Data) {
     data.body_f.iter_mut().for_each(|f| *f = Force::ZERO);
     data.tau.iter_mut().for_each(|t| *t = 0.0);
     crate::contact::fwd_contact(model, data);
+    // External forces at the bodies' centres of mass.
+    for (b, body) in model.bodies.iter().enumerate().skip(1) {
+        let f = data.applied_force[b];
+        if f != musco_model::Vec3::ZERO {
+            let c = data.body_p[b] + data.body_r[b].mul_vec(body.com);
+            data.body_f[b] = data.body_f[b].add(&Force::at_point(c, f));
+        }
+    }
     for (ai, a) in model.actuators.iter().enumerate() {
         let control = data.controls[ai];
         match *a {

@@ -219,3 +219,27 @@ fn center_of_mass_velocity_matches_finite_differences() {
         assert!((vfd - v).norm() < 1e-7 * (1.0 + v.norm()), "{rel}: {v:?} vs {vfd:?}");
     }
 }
+
+#[test]
+fn applied_body_force_equals_its_generalised_force() {
+    // A force F at the centre of mass of a body produces τ = Jᵀ F, the same
+    // as the power it delivers: F · v_com = τ · u for any u.
+    use musco_dynamics::forward::forward_dynamics;
+    let mut rng = Lcg(23);
+    let m = model("DoublePendulum/double_pendulum.osim");
+    let mut d = Data::new(&m);
+    random_state(&m, &mut d, &mut rng);
+    forward_dynamics(&m, &mut d).unwrap();
+    let qdd0 = d.qdd.clone();
+    let f = musco_model::Vec3::new(3.0, -2.0, 0.5);
+    let b = m.bodies.len() - 1;
+    d.applied_force[b] = f;
+    forward_dynamics(&m, &mut d).unwrap();
+    // M Δq̈ = Jᵀ f  →  uᵀ M Δq̈ = f · v_com(u)
+    let nq = m.nq();
+    let dq: Vec<f64> = (0..nq).map(|i| d.qdd[i] - qdd0[i]).collect();
+    let lhs: f64 = (0..nq).map(|i| (0..nq).map(|j| d.u[i] * d.M[i * nq + j] * dq[j]).sum::<f64>()).sum();
+    let c = d.body_p[b] + d.body_r[b].mul_vec(m.bodies[b].com);
+    let v = d.body_v[b].point_velocity(c);
+    assert!((lhs - f.dot(v)).abs() < 1e-9 * (1.0 + lhs.abs()), "{lhs} vs {}", f.dot(v));
+}
