@@ -8,6 +8,7 @@ The engine is written in Rust (``musco._native``); this package wraps it:
 * :mod:`musco.oracle` — the same simulations run by OpenSim 4.6 (reference).
 """
 
+from .control import ControlError, DelayLine, MuscleGainMatrix, Pid, StaticOptimizationResult, StaticOptimizer, StretchReflex
 from .controls import Controls, MissingControlWarning, load_controls
 from .errors import ControlsError, ModelError, MuscoError, SimulationError, StoFormatError
 from .io.sto import StoTable, read_sto, write_sto
@@ -16,16 +17,23 @@ from .model import Model, Result, native_available
 __version__ = "0.1.0"
 
 __all__ = [
+    "ControlError",
     "Controls",
     "ControlsError",
+    "DelayLine",
     "MissingControlWarning",
     "Model",
     "ModelError",
+    "MuscleGainMatrix",
     "MuscoError",
+    "Pid",
     "Result",
     "SimulationError",
+    "StaticOptimizationResult",
+    "StaticOptimizer",
     "StoFormatError",
     "StoTable",
+    "StretchReflex",
     "__version__",
     "load_controls",
     "native_available",

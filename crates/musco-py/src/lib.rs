@@ -10,6 +10,8 @@ use pyo3::prelude::*;
 use std::path::PathBuf;
 use std::sync::Arc;
 
+mod control;
+
 pyo3::create_exception!(_native, MuscoModelError, PyValueError, "Invalid or unsupported model file.");
 pyo3::create_exception!(_native, MuscoSimulationError, PyRuntimeError, "A simulation stopped early; .time and .states hold what was computed.");
 
@@ -329,5 +331,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ModelError", m.py().get_type::<MuscoModelError>())?;
     m.add("SimulationError", m.py().get_type::<MuscoSimulationError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    control::register(m)?;
     Ok(())
 }

@@ -1,0 +1,128 @@
+//! Timing of the controllers (plain std timing, no harness):
+//! `cargo bench -p musco-control --bench control`.
+//!
+//! * stretch reflex of 92 muscles, Δ = 25 ms at h = 1 ms: µs per step
+//!   (target ≤ 20 µs);
+//! * muscle gain matrix 92 × 23: µs per call;
+//! * activation static optimisation, 92 muscles × 23 coordinates, with the
+//!   lower-limb-like moment-arm pattern and dense: solves per second
+//!   (target ≥ 1000), over 200 different seeded problems (feasible ones and
+//!   ones that need reserves).
+//!
+//! Each figure is the fastest of several passes (filters out interference
+//! from other processes on the machine).
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use common::{pattern, problem, Rng};
+use musco_control::*;
+use std::hint::black_box;
+use std::time::Instant;
+
+/// Seconds per call of `f`: fastest of `passes` passes of `calls` calls.
+fn time_per_call(passes: usize, calls: usize, mut f: impl FnMut(usize)) -> f64 {
+    let mut best = f64::INFINITY;
+    for _ in 0..passes {
+        let t = Instant::now();
+        for k in 0..calls {
+            f(k);
+        }
+        best = best.min(t.elapsed().as_secs_f64() / calls as f64);
+    }
+    best
+}
+
+fn bench_reflex(nm: usize) {
+    let mut rng = Rng(2);
+    let mut s = StretchReflexSettings::new(nm, 0.001);
+    for i in 0..nm {
+        s.kp[i] = rng.range(1.0, 30.0);
+        s.kd[i] = rng.range(0.0, 2.0);
+        s.tendon_length[i] = rng.range(0.05, 0.4);
+    }
+    let mut reflex = StretchReflex::new(s).unwrap();
+    let inputs: Vec<[Vec<f64>; 4]> = (0..64)
+        .map(|_| {
+            [0.1, 0.3, 0.1, 0.0].map(|c| (0..nm).map(|_| c + rng.range(-0.05, 0.05)).collect())
+        })
+        .collect();
+    let t = time_per_call(20, 10_000, |k| {
+        let [e, l, lce, vce] = &inputs[k % inputs.len()];
+        black_box(reflex.step(e, l, lce, vce).unwrap());
+    });
+    println!(
+        "stretch reflex, {nm} muscles, delay {} steps: {:.3} µs/step",
+        reflex.delay_steps(),
+        t * 1e6
+    );
+}
+
+fn bench_gain_matrix(nq: usize, nm: usize) {
+    let mut rng = Rng(3);
+    let pat = pattern(&mut rng, nq, nm);
+    let p = problem(&mut rng, nq, nm, &pat, 0.5);
+    let mut g = MuscleGainMatrix::new(
+        nq,
+        nm,
+        &p.moment_arms,
+        &p.active_force,
+        &vec![0.0; nm],
+        &vec![1.0; nm],
+    )
+    .unwrap();
+    let t = time_per_call(20, 10_000, |_| {
+        black_box(g.apply(black_box(&p.tau)).unwrap());
+    });
+    println!("muscle gain matrix {nm}×{nq}: {:.3} µs/call", t * 1e6);
+}
+
+fn bench_static_optimization(nq: usize, nm: usize, sparse: bool) {
+    let mut rng = Rng(4);
+    let pat = if sparse {
+        pattern(&mut rng, nq, nm)
+    } else {
+        vec![true; nq * nm]
+    };
+    let problems: Vec<_> = (0..200)
+        .map(|k| problem(&mut rng, nq, nm, &pat, if k % 4 == 3 { 1.3 } else { 0.5 }))
+        .collect();
+    let settings = StaticOptimizationSettings {
+        moment_arm_pattern: sparse.then(|| pat.clone()),
+        ..StaticOptimizationSettings::new(nq, nm)
+    };
+    let mut so = StaticOptimizer::new(settings).unwrap();
+    let mut iterations = 0u64;
+    let mut with_reserves = 0;
+    for p in &problems {
+        let s = so
+            .solve(&p.tau, &p.moment_arms, &p.active_force, &p.passive_force)
+            .unwrap();
+        assert!(s.status.is_solved(), "{:?}", s.status);
+        iterations += s.iterations as u64;
+        with_reserves += (s.status == StaticOptimizationStatus::SolvedWithReserves) as usize;
+    }
+    let t = time_per_call(5, problems.len(), |k| {
+        let p = &problems[k];
+        black_box(
+            so.solve(&p.tau, &p.moment_arms, &p.active_force, &p.passive_force)
+                .unwrap()
+                .cost,
+        );
+    });
+    println!(
+        "static optimisation {nm}×{nq} ({}): {:.0} µs/solve = {:.0} solves/s, {:.1} iterations/solve, {with_reserves}/{} need reserves",
+        if sparse { "moment-arm pattern" } else { "dense R" },
+        t * 1e6,
+        1.0 / t,
+        iterations as f64 / problems.len() as f64,
+        problems.len()
+    );
+}
+
+fn main() {
+    bench_reflex(92);
+    bench_gain_matrix(23, 92);
+    bench_static_optimization(23, 92, true);
+    bench_static_optimization(23, 92, false);
+}
