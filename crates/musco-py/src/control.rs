@@ -388,7 +388,8 @@ impl StaticOptimizer {
         let fa = slice(py, "active_force", &active_force)?;
         let fp = slice(py, "passive_force", &passive_force)?;
         let inner = &mut self.inner;
-        let s = py.detach(|| inner.solve(tau, r, fa, fp).map(|s| s.clone())).map_err(|e| to_py(py, e))?;
+        py.detach(|| inner.solve(tau, r, fa, fp).map(|_| ())).map_err(|e| to_py(py, e))?;
+        let s = self.inner.get_solution();
         let array = |v: &[f64]| PyArray1::from_slice(py, v).unbind();
         Ok(StaticOptimizationResult {
             status: s.status.name().to_string(),
