@@ -5,7 +5,9 @@ The engine is written in Rust (``musco._native``); this package wraps it:
 * :class:`Model` / :class:`Result` — load an ``.osim`` model, simulate, read states;
 * :mod:`musco.controls` — controls tables (``.sto`` files, dicts, arrays);
 * :mod:`musco.io` — OpenSim Storage ``.sto``/``.mot`` reading and writing;
-* :mod:`musco.oracle` — the same simulations run by OpenSim 4.6 (reference).
+* :mod:`musco.oracle` — the same simulations run by OpenSim 4.6 (reference);
+* :class:`RunPublisher` — a run's live results over Eclipse Zenoh (:mod:`musco.publish`),
+  recorded by :mod:`musco.record` into the folder :func:`write_run_folder` writes.
 """
 
 from .control import ControlError, DelayLine, MuscleGainMatrix, Pid, StaticOptimizationResult, StaticOptimizer, StretchReflex
@@ -13,6 +15,7 @@ from .controls import Controls, MissingControlWarning, load_controls
 from .errors import ControlsError, ModelError, MuscoError, SimulationError, StoFormatError
 from .io.sto import StoTable, read_sto, write_sto
 from .model import Model, Result, native_available
+from .publish import MessageError, RunPublisher, StreamError, run_meta, write_run_folder
 
 __version__ = "0.1.0"
 
@@ -21,6 +24,7 @@ __all__ = [
     "Controls",
     "ControlsError",
     "DelayLine",
+    "MessageError",
     "MissingControlWarning",
     "Model",
     "ModelError",
@@ -28,15 +32,19 @@ __all__ = [
     "MuscoError",
     "Pid",
     "Result",
+    "RunPublisher",
     "SimulationError",
     "StaticOptimizationResult",
     "StaticOptimizer",
     "StoFormatError",
     "StoTable",
+    "StreamError",
     "StretchReflex",
     "__version__",
     "load_controls",
     "native_available",
     "read_sto",
+    "run_meta",
+    "write_run_folder",
     "write_sto",
 ]

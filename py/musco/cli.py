@@ -101,6 +101,10 @@ def _build_parser() -> _Parser:
                        ("radius", "m")):
         fc.add_argument(f"--{name}", type=_positive(f"--{name}", allow_zero=True), default=None,
                         help=f"override the default {name.replace('-', ' ')}" + (f" [{unit}]" if unit else ""))
+
+    from .record import add_arguments as record_arguments
+
+    record_arguments(sub.add_parser("record", help="record runs published over zenoh into run folders"))
     return p
 
 
@@ -252,6 +256,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 return _cmd_simulate(args)
             if args.command == "model":
                 return _cmd_add_foot_contact(args)
+            if args.command == "record":
+                from .record import main as record_main
+
+                return record_main(args)
             return _cmd_bench_forward(args)
         except UserError as e:
             print(f"{PROG}: error: {e}", file=sys.stderr)
