@@ -3,7 +3,7 @@
 Use the public API in :mod:`musco` instead; these are its building blocks.
 """
 
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -76,3 +76,7 @@ class NativeModel:
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
     def muscle_length(self, muscle: str, q: npt.NDArray[np.float64]) -> float: ...
     def moment_arm(self, muscle: str, coordinate: str, q: npt.NDArray[np.float64]) -> float: ...
+
+# Controllers (crate musco-control; documented in musco.control) and any
+# other class not spelled out above.
+def __getattr__(name: str) -> Any: ...
