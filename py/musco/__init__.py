@@ -7,12 +7,14 @@ The engine is written in Rust (``musco._native``); this package wraps it:
 * :mod:`musco.io` — OpenSim Storage ``.sto``/``.mot`` reading and writing;
 * :mod:`musco.oracle` — the same simulations run by OpenSim 4.6 (reference);
 * :class:`RunPublisher` — a run's live results over Eclipse Zenoh (:mod:`musco.publish`),
-  recorded by :mod:`musco.record` into the folder :func:`write_run_folder` writes.
+  recorded by :mod:`musco.record` into the folder :func:`write_run_folder` writes;
+* :func:`build_fmu` — the model as an FMI 2.0 co-simulation FMU (:mod:`musco.fmu`).
 """
 
 from .control import ControlError, DelayLine, MuscleGainMatrix, Pid, StaticOptimizationResult, StaticOptimizer, StretchReflex
 from .controls import Controls, MissingControlWarning, load_controls
 from .errors import ControlsError, ModelError, MuscoError, SimulationError, StoFormatError
+from .fmu import FmuBuildError, FmuLibraryNotFound, build_fmu
 from .io.sto import StoTable, read_sto, write_sto
 from .model import Model, Result, native_available
 from .publish import MessageError, RunPublisher, StreamError, run_meta, write_run_folder
@@ -24,6 +26,8 @@ __all__ = [
     "Controls",
     "ControlsError",
     "DelayLine",
+    "FmuBuildError",
+    "FmuLibraryNotFound",
     "MessageError",
     "MissingControlWarning",
     "Model",
@@ -41,6 +45,7 @@ __all__ = [
     "StreamError",
     "StretchReflex",
     "__version__",
+    "build_fmu",
     "load_controls",
     "native_available",
     "read_sto",

@@ -4,6 +4,8 @@
                    [--report-interval 0.01] [--t-start 0]
     musco bench forward MODEL.osim --controls CONTROLS.sto --t-end T --accuracy A [--repeat N]
                    [--report-interval 0.01] [--no-opensim]
+    musco fmu build MODEL.osim -o PLANT.fmu [--outputs q,u,activation,...]
+    musco bench fmu MODEL.osim [--set NAME=VALUE ...] [--t-end 1] [--step 0.001] [--accuracy 1e-6] [--repeat N]
 
 Bad input (missing or unreadable files, invalid controls, bad numbers) is one
 line on stderr and exit code 2; a simulation that fails part-way is exit code 1.
@@ -88,6 +90,26 @@ def _build_parser() -> _Parser:
     f.add_argument("--repeat", type=_count, default=3, metavar="N", help="musco runs; the best is reported (default 3)")
     f.add_argument("--opensim-repeat", type=_count, default=1, metavar="N", help="OpenSim runs (default 1)")
     f.add_argument("--no-opensim", action="store_true", help="do not run OpenSim even if it is installed")
+    bf = bsub.add_parser("fmu", help="time the model's FMU at a fixed communication step against musco simulate")
+    bf.add_argument("model", metavar="MODEL.osim", help="OpenSim model file")
+    bf.add_argument("--set", action="append", default=[], metavar="ACTUATOR=VALUE",
+                    help="constant control of an actuator (repeatable; others 0)")
+    bf.add_argument("--t-end", type=_positive("--t-end"), default=1.0, metavar="T", help="final time [s] (default 1)")
+    bf.add_argument("--step", type=_positive("--step"), default=0.001, metavar="H",
+                    help="communication step [s] (default 0.001)")
+    bf.add_argument("--accuracy", type=_positive("--accuracy"), default=1e-6, metavar="A",
+                    help="integrator accuracy (default 1e-6)")
+    bf.add_argument("--repeat", type=_count, default=3, metavar="N", help="runs of each; the best is reported (default 3)")
+
+    fm = sub.add_parser("fmu", help="FMI 2.0 co-simulation FMUs")
+    fsub = fm.add_subparsers(dest="fmu", metavar="WHAT", parser_class=_Parser)
+    fsub.required = True
+    fb = fsub.add_parser("build", help="build an FMU of a model")
+    fb.add_argument("model", metavar="MODEL.osim", help="OpenSim model file")
+    fb.add_argument("-o", "--out", required=True, metavar="PLANT.fmu", help="FMU file to write")
+    fb.add_argument("--outputs", metavar="GROUPS",
+                    help="comma-separated output groups: q,u,activation,fiber_length,fiber_velocity,"
+                         "tendon_force,mtu_length,com (default all)")
 
     mo = sub.add_parser("model", help="model-editing tools that write .osim files")
     msub = mo.add_subparsers(dest="model_tool", metavar="TOOL", parser_class=_Parser)
@@ -242,6 +264,47 @@ def _cmd_add_foot_contact(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_fmu_build(args: argparse.Namespace) -> int:
+    from .fmu import build_fmu
+
+    _check_file(args.model, "model")
+    if os.path.isdir(args.out):
+        raise UserError(f"--out {args.out}: is a directory")
+    path = build_fmu(args.model, args.out, outputs=args.outputs)
+    from zipfile import ZipFile
+
+    with ZipFile(path) as z:
+        xml = z.read("modelDescription.xml").decode()
+    n_in, n_out = xml.count('causality="input"'), xml.count('causality="output"')
+    print(f"{path}: FMI 2.0 co-simulation FMU of {os.path.basename(args.model)} ({n_in} inputs, {n_out} outputs)")
+    return 0
+
+
+def _cmd_bench_fmu(args: argparse.Namespace) -> int:
+    from .fmu import bench_fmu
+
+    _check_file(args.model, "model")
+    values: dict[str, float] = {}
+    for item in args.set:
+        name, sep, text = item.partition("=")
+        try:
+            values[name.strip()] = float(text)
+        except ValueError:
+            sep = ""
+        if not sep or not name.strip():
+            raise UserError(f"--set must be ACTUATOR=VALUE, got {item!r}")
+    try:
+        b = bench_fmu(args.model, values, t_end=args.t_end, step=args.step, accuracy=args.accuracy, repeat=args.repeat)
+    except KeyError as e:
+        raise UserError(str(e.args[0] if e.args else e)) from None
+    print(f"case      {args.model}, t = 0..{b.t_end:g} s, communication step {b.step:g} s ({b.n_steps} steps), "
+          f"accuracy {b.accuracy:g}")
+    print(f"fmu       {b.fmu_seconds:.6f} s  (fmpy FMU2Slave loop, preallocated buffers, best of {args.repeat})")
+    print(f"simulate  {b.simulate_seconds:.6f} s  (musco simulate, report every {b.step:g} s)  ratio {b.ratio:.3g}x")
+    print(f"simulate  {b.simulate_seconds_coarse:.6f} s  (musco simulate, report every 0.01 s)  ratio {b.ratio_coarse:.3g}x")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``musco`` command; returns the exit code."""
     from .errors import ModelError, MuscoError
@@ -260,6 +323,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 from .record import main as record_main
 
                 return record_main(args)
+            if args.command == "fmu":
+                return _cmd_fmu_build(args)
+            if args.bench == "fmu":
+                return _cmd_bench_fmu(args)
             return _cmd_bench_forward(args)
         except UserError as e:
             print(f"{PROG}: error: {e}", file=sys.stderr)

@@ -23,6 +23,7 @@ pub mod linalg;
 pub mod muscle;
 pub mod path;
 pub mod plant;
+pub mod plant_checkpoint;
 pub mod platform;
 pub mod rk_merson;
 pub mod rnea;

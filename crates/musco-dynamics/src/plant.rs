@@ -105,6 +105,8 @@ pub enum SimulationError {
     StepTooSmall { t: f64, min_step: f64 },
     #[error("muscle '{muscle}': cannot find its initial equilibrium: {message}")]
     Equilibrium { muscle: String, message: String },
+    #[error("more than {max_attempts} integrator step attempts in one advance, stopped at t = {t}")]
+    TooManySteps { t: f64, max_attempts: u64 },
     #[error("constraint projection failed at t = {t}")]
     Projection { t: f64 },
     #[error("{0}")]
@@ -226,6 +228,7 @@ impl Plant {
             self.eval(t0, Which::Y0)?;
             self.integrator.f0_valid = true;
         }
+        let attempts_at_start = self.integrator.stats.steps_attempted;
         while t0 < t_end {
             self.integrator.set_scale(nq);
             loop {
@@ -240,6 +243,9 @@ impl Plant {
                 let hh = t1 - t0;
                 if !(hh > 0.0) || h < self.integrator.settings.min_step {
                     return Err(SimulationError::StepTooSmall { t: t0, min_step: self.integrator.settings.min_step });
+                }
+                if self.integrator.stats.steps_attempted - attempts_at_start >= self.integrator.max_attempts_per_advance {
+                    return Err(SimulationError::TooManySteps { t: t0, max_attempts: self.integrator.max_attempts_per_advance });
                 }
                 self.integrator.stats.steps_attempted += 1;
                 let ok = self.attempt(t0, hh);

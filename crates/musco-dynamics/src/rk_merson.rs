@@ -75,6 +75,9 @@ pub struct RkMerson {
     pub(crate) scale: Vec<f64>,
     /// whether f0 holds ẏ at (t, y0)
     pub(crate) f0_valid: bool,
+    /// most step attempts one `Plant::advance_to` may make before it gives
+    /// up with `SimulationError::TooManySteps` (default: no limit)
+    pub max_attempts_per_advance: u64,
 }
 
 impl RkMerson {
@@ -94,6 +97,7 @@ impl RkMerson {
             yerr: vec![0.0; ny],
             scale: vec![0.0; ny],
             f0_valid: false,
+            max_attempts_per_advance: u64::MAX,
         })
     }
 

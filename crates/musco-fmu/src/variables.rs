@@ -1,0 +1,313 @@
+//! The FMU's variable table, built from a model: one row per FMI scalar
+//! variable with its name, value reference, causality, variability, unit
+//! and bounds. `modelDescription.xml` is written from this table and the
+//! library answers `fmi2GetReal`/`fmi2SetReal` from it, so the two cannot
+//! disagree.
+//!
+//! Value references are the row indices, unique over all types: 0 is
+//! `time`, then the parameters (`max_steps` is the one Integer), the inputs
+//! (actuator order) and the outputs (group by group, in model order within
+//! a group).
+
+use crate::options::{OutputGroup, OutputOptions};
+use musco_dynamics::StateLayout;
+use musco_model::{Actuator, Model, MotionType};
+
+/// FMI causality of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Independent,
+    Parameter,
+    Input,
+    Output,
+}
+
+impl Causality {
+    pub fn name(self) -> &'static str {
+        match self {
+            Causality::Independent => "independent",
+            Causality::Parameter => "parameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+        }
+    }
+}
+
+/// FMI variability of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    /// set before the end of initialization, then constant
+    Fixed,
+    Continuous,
+}
+
+impl Variability {
+    pub fn name(self) -> &'static str {
+        match self {
+            Variability::Fixed => "fixed",
+            Variability::Continuous => "continuous",
+        }
+    }
+}
+
+/// Integrator parameters of the FMU.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Parameter {
+    /// relative accuracy of the RK-Merson integrator (OpenSim's `accuracy`)
+    Accuracy,
+    /// largest integrator step [s]; 0 means no limit
+    MaxStep,
+    /// most integrator step attempts in one fmi2DoStep (Integer); 0 means no limit
+    MaxSteps,
+}
+
+/// FMI type of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VarType {
+    Real,
+    Integer,
+}
+
+impl VarType {
+    pub fn name(self) -> &'static str {
+        match self {
+            VarType::Real => "Real",
+            VarType::Integer => "Integer",
+        }
+    }
+}
+
+/// What a variable is, with the model index it refers to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Quantity {
+    Time,
+    Parameter(Parameter),
+    /// control of actuator `i` (index into `model.actuators`)
+    Control(usize),
+    /// coordinate value (index into `model.coordinates`)
+    Q(usize),
+    /// coordinate speed
+    U(usize),
+    /// muscle activation (index into `model.muscles`)
+    Activation(usize),
+    FiberLength(usize),
+    FiberVelocity(usize),
+    TendonForce(usize),
+    MtuLength(usize),
+    /// whole-body centre of mass, axis 0..3
+    ComPos(usize),
+    ComVel(usize),
+}
+
+/// One FMI scalar variable.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variable {
+    pub name: String,
+    pub value_reference: u32,
+    pub var_type: VarType,
+    pub quantity: Quantity,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub unit: Option<&'static str>,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    /// start value (parameters and inputs)
+    pub start: Option<f64>,
+    pub description: String,
+    /// value references of the inputs this output depends on directly
+    /// (muscles without activation dynamics); empty: no direct feedthrough
+    pub depends_on: Vec<u32>,
+}
+
+/// Default of the `accuracy` parameter (as `musco simulate`).
+pub const DEFAULT_ACCURACY: f64 = 1e-6;
+/// Bounds of the `accuracy` parameter.
+pub const ACCURACY_RANGE: [f64; 2] = [1e-14, 0.5];
+/// Smallest nonzero `max_step` [s] (the integrator's minimum step).
+pub const MIN_MAX_STEP: f64 = 1e-12;
+
+/// The variables of one FMU (one model and one choice of output groups).
+#[derive(Clone, Debug, PartialEq)]
+pub struct VariableTable {
+    /// rows; `vars[k].value_reference == k`
+    pub vars: Vec<Variable>,
+    /// value reference of each actuator's input (actuator order)
+    pub input_vr: Vec<u32>,
+    /// value references of the outputs, in table order
+    pub output_vr: Vec<u32>,
+    /// true when some output depends directly on an input
+    pub has_feedthrough: bool,
+}
+
+/// A variable name part as the structured naming convention allows it:
+/// an identifier as is, anything else as a quoted name.
+pub fn name_part(s: &str) -> String {
+    let mut chars = s.chars();
+    let ident = matches!(chars.next(), Some(c) if c == '_' || c.is_ascii_alphabetic()) && chars.all(|c| c == '_' || c.is_ascii_alphanumeric());
+    if ident {
+        return s.to_string();
+    }
+    let mut q = String::with_capacity(s.len() + 2);
+    q.push('\'');
+    for c in s.chars() {
+        match c {
+            '\'' => q.push_str("\\'"),
+            '\\' => q.push_str("\\\\"),
+            '"' => q.push_str("\\\""),
+            '?' => q.push_str("\\?"),
+            _ => q.push(c),
+        }
+    }
+    q.push('\'');
+    q
+}
+
+fn finite(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
+impl VariableTable {
+    /// The table of `model` with the output groups of `options`.
+    pub fn new(model: &Model, options: &OutputOptions) -> Result<VariableTable, String> {
+        let layout = StateLayout::new(model);
+        let mut t = VariableTable { vars: Vec::new(), input_vr: Vec::new(), output_vr: Vec::new(), has_feedthrough: false };
+        let push = |t: &mut VariableTable, v: Variable| -> u32 {
+            let vr = t.vars.len() as u32;
+            t.vars.push(Variable { value_reference: vr, ..v });
+            vr
+        };
+        let base = |name: String, quantity: Quantity, causality: Causality, variability: Variability, unit: Option<&'static str>, description: String| Variable {
+            name,
+            value_reference: 0,
+            var_type: VarType::Real,
+            quantity,
+            causality,
+            variability,
+            unit,
+            min: None,
+            max: None,
+            start: None,
+            description,
+            depends_on: Vec::new(),
+        };
+        push(&mut t, base("time".into(), Quantity::Time, Causality::Independent, Variability::Continuous, Some("s"), "simulation time".into()));
+        push(
+            &mut t,
+            Variable {
+                min: Some(ACCURACY_RANGE[0]),
+                max: Some(ACCURACY_RANGE[1]),
+                start: Some(DEFAULT_ACCURACY),
+                ..base("accuracy".into(), Quantity::Parameter(Parameter::Accuracy), Causality::Parameter, Variability::Fixed, None, "relative accuracy of the RK-Merson integrator (OpenSim's accuracy); a tolerance given to fmi2SetupExperiment is used when this is not set".into())
+            },
+        );
+        push(
+            &mut t,
+            Variable {
+                min: Some(0.0),
+                start: Some(0.0),
+                ..base("max_step".into(), Quantity::Parameter(Parameter::MaxStep), Causality::Parameter, Variability::Fixed, Some("s"), "largest integrator step; 0: no limit".into())
+            },
+        );
+        push(
+            &mut t,
+            Variable {
+                var_type: VarType::Integer,
+                min: Some(0.0),
+                max: Some(i32::MAX as f64),
+                start: Some(0.0),
+                ..base("max_steps".into(), Quantity::Parameter(Parameter::MaxSteps), Causality::Parameter, Variability::Fixed, None, "most integrator step attempts in one fmi2DoStep before it returns fmi2Discard; 0: no limit".into())
+            },
+        );
+        for (i, a) in model.actuators.iter().enumerate() {
+            let (name, lo, hi, desc) = match *a {
+                Actuator::Muscle(m) => {
+                    let mu = &model.muscles[m];
+                    (format!("excitation.{}", name_part(&mu.name)), mu.min_control, mu.max_control, format!("excitation of muscle {}", mu.name))
+                }
+                Actuator::Coordinate(c) => {
+                    let ca = &model.coordinate_actuators[c];
+                    let coord = &model.coordinates[ca.coord].name;
+                    (format!("control.{}", name_part(&ca.name)), ca.min_control, ca.max_control, format!("control of CoordinateActuator {} (generalised force on {} = {} × control)", ca.name, coord, ca.optimal_force))
+                }
+            };
+            if lo > hi {
+                return Err(format!("actuator {}: min_control ({lo}) is greater than max_control ({hi})", model.actuator_name(*a)));
+            }
+            let start = 0.0f64.clamp(lo, hi);
+            let vr = push(&mut t, Variable { min: finite(lo), max: finite(hi), start: Some(start), ..base(name, Quantity::Control(i), Causality::Input, Variability::Continuous, None, desc) });
+            t.input_vr.push(vr);
+        }
+        for group in options.groups() {
+            match group {
+                OutputGroup::Q | OutputGroup::U => {
+                    for (i, c) in model.coordinates.iter().enumerate() {
+                        let (unit, prefix, quantity, what) = match (group, c.motion_type) {
+                            (OutputGroup::Q, MotionType::Rotational) => (Some("rad"), "q", Quantity::Q(i), "value"),
+                            (OutputGroup::Q, MotionType::Translational) => (Some("m"), "q", Quantity::Q(i), "value"),
+                            (OutputGroup::Q, MotionType::Coupled) => (None, "q", Quantity::Q(i), "value"),
+                            (_, MotionType::Rotational) => (Some("rad/s"), "u", Quantity::U(i), "speed"),
+                            (_, MotionType::Translational) => (Some("m/s"), "u", Quantity::U(i), "speed"),
+                            (_, MotionType::Coupled) => (None, "u", Quantity::U(i), "speed"),
+                        };
+                        let desc = format!("{what} of coordinate {}{}", c.name, if c.locked { " (locked)" } else { "" });
+                        let vr = push(&mut t, base(format!("{prefix}.{}", name_part(&c.name)), quantity, Causality::Output, Variability::Continuous, unit, desc));
+                        t.output_vr.push(vr);
+                    }
+                }
+                OutputGroup::Com => {
+                    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+                        let vr = push(&mut t, base(format!("com.pos.{axis}"), Quantity::ComPos(k), Causality::Output, Variability::Continuous, Some("m"), format!("whole-body centre of mass, {axis} in ground")));
+                        t.output_vr.push(vr);
+                    }
+                    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+                        let vr = push(&mut t, base(format!("com.vel.{axis}"), Quantity::ComVel(k), Causality::Output, Variability::Continuous, Some("m/s"), format!("velocity of the whole-body centre of mass, {axis} in ground")));
+                        t.output_vr.push(vr);
+                    }
+                }
+                muscle_group => {
+                    for (m, mu) in model.muscles.iter().enumerate() {
+                        let no_act = layout.activation[m].is_none();
+                        let (prefix, quantity, unit, what, feeds) = match muscle_group {
+                            OutputGroup::Activation => ("activation", Quantity::Activation(m), None, "activation", no_act),
+                            OutputGroup::FiberLength => {
+                                if layout.fiber_length[m].is_none() {
+                                    continue; // rigid tendon: no fibre state
+                                }
+                                ("fiber_length", Quantity::FiberLength(m), Some("m"), "fibre length", false)
+                            }
+                            OutputGroup::FiberVelocity => ("fiber_velocity", Quantity::FiberVelocity(m), Some("m/s"), "fibre lengthening velocity", no_act),
+                            OutputGroup::TendonForce => ("tendon_force", Quantity::TendonForce(m), Some("N"), "tendon force", no_act),
+                            OutputGroup::MtuLength => ("mtu_length", Quantity::MtuLength(m), Some("m"), "muscle-tendon (path) length", false),
+                            _ => unreachable!("coordinate and centre-of-mass groups are handled above"),
+                        };
+                        let mut v = base(format!("{prefix}.{}", name_part(&mu.name)), quantity, Causality::Output, Variability::Continuous, unit, format!("{what} of muscle {}", mu.name));
+                        if feeds {
+                            let a = model.actuators.iter().position(|a| *a == Actuator::Muscle(m)).ok_or_else(|| format!("muscle {} is not in the actuator list", mu.name))?;
+                            v.depends_on.push(t.input_vr[a]);
+                            t.has_feedthrough = true;
+                        }
+                        let vr = push(&mut t, v);
+                        t.output_vr.push(vr);
+                    }
+                }
+            }
+        }
+        let mut seen = std::collections::HashSet::new();
+        for v in &t.vars {
+            if !seen.insert(v.name.as_str()) {
+                return Err(format!("two variables are named '{}' (component names must be unique)", v.name));
+            }
+        }
+        Ok(t)
+    }
+
+    /// The variable with value reference `vr`.
+    pub fn get(&self, vr: u32) -> Option<&Variable> {
+        self.vars.get(vr as usize)
+    }
+
+    /// The variable named `name`.
+    pub fn by_name(&self, name: &str) -> Option<&Variable> {
+        self.vars.iter().find(|v| v.name == name)
+    }
+}
