@@ -113,6 +113,8 @@ pub struct Data {
     pub GYG: Vec<f64>,
     /// Cholesky factor of the constraint system (nc×nc)
     pub LG: Vec<f64>,
+    /// body spatial accelerations at q̈ = 0 without gravity, for point constraints (nb)
+    pub con_a: Vec<Motion>,
     /// constraint multipliers (nc)
     pub lambda: Vec<f64>,
     /// value of each locked coordinate when it was locked (nq; NaN if free)
@@ -214,6 +216,7 @@ impl Data {
             Y: vec![0.0; nq * nc],
             GYG: vec![0.0; nc * nc],
             LG: vec![0.0; nc * nc],
+            con_a: vec![Motion::ZERO; nb],
             lambda: vec![0.0; nc],
             locked_value,
             tmp: vec![0.0; nq],

@@ -100,6 +100,22 @@ pub struct CoordinateCoupler {
     pub scale: f64,
 }
 
+/// OpenSim's PointOnLineConstraint: a point fixed on the follower body
+/// stays on a line fixed on the line body (two holonomic rows: the point's
+/// offset from the line along two directions perpendicular to it).
+#[derive(Clone, Debug)]
+pub struct PointOnLine {
+    pub name: String,
+    pub line_body: BodyIndex,
+    /// unit line direction in the line body frame
+    pub line_direction: Vec3,
+    /// a point of the line in the line body frame [m]
+    pub point_on_line: Vec3,
+    pub follower_body: BodyIndex,
+    /// the constrained point in the follower body frame [m]
+    pub point_on_follower: Vec3,
+}
+
 /// A path point on a body.
 #[derive(Clone, Debug)]
 pub struct PathPoint {
@@ -277,6 +293,8 @@ pub struct Model {
     /// coordinates in OpenSim's order (joint set order, then coordinate order)
     pub coordinates: Vec<Coordinate>,
     pub couplers: Vec<CoordinateCoupler>,
+    /// point-on-line constraints (ConstraintSet order)
+    pub point_on_line: Vec<PointOnLine>,
     pub wrap_objects: Vec<WrapObject>,
     pub muscles: Vec<Muscle>,
     pub coordinate_actuators: Vec<CoordinateActuator>,

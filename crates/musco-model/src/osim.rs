@@ -388,9 +388,14 @@ fn build_model(ctx: &Ctx, mn: Node) -> Result<Model, ModelError> {
     }
 
     let mut couplers = Vec::new();
+    let mut point_on_line = Vec::new();
     if let Some(cs) = mp.get("ConstraintSet") {
         for cn in set_objects(ctx, cs)? {
-            if let Some(c) = parse_constraint(&b, &coordinates, cn)? {
+            if cn.tag_name().name() == "PointOnLineConstraint" {
+                if let Some(c) = parse_point_on_line(&b, cn)? {
+                    point_on_line.push(c);
+                }
+            } else if let Some(c) = parse_constraint(&b, &coordinates, cn)? {
                 couplers.push(c);
             }
         }
@@ -445,6 +450,7 @@ fn build_model(ctx: &Ctx, mn: Node) -> Result<Model, ModelError> {
         body_joint,
         coordinates,
         couplers,
+        point_on_line,
         wrap_objects: b.wrap_objects,
         muscles,
         coordinate_actuators,
@@ -981,6 +987,47 @@ fn parse_constraint(b: &Builder, coords: &[Coordinate], cn: Node) -> Result<Opti
     let function = function_property(ctx, cn, "coupled_coordinates_function", &p.ctype, &p.name)?
         .ok_or_else(|| p.err(cn, "coupled_coordinates_function", "missing"))?;
     Ok(Some(CoordinateCoupler { name: p.name.clone(), independent, dependent, function, scale: p.f64_or("scale_factor", 1.0)? }))
+}
+
+fn parse_point_on_line(b: &Builder, cn: Node) -> Result<Option<PointOnLine>, ModelError> {
+    let p = Props::new(b.ctx, cn);
+    p.only(&["isEnforced", "isDisabled", "socket_line_body", "socket_follower_body", "line_direction_vec", "point_on_line", "point_on_follower"])?;
+    if !p.bool_or("isEnforced", true)? || p.bool_or("isDisabled", false)? {
+        return Ok(None);
+    }
+    let frame = |field: &str| {
+        let n = p.get(field).ok_or_else(|| p.err(cn, field, "missing"))?;
+        let s = text(n);
+        if s.is_empty() {
+            return Err(p.err(n, field, "empty frame path"));
+        }
+        b.frame(&resolve_path("/", s), 0).ok_or_else(|| p.err(n, field, format!("cannot find frame '{s}'")))
+    };
+    let lf = frame("socket_line_body")?;
+    let ff = frame("socket_follower_body")?;
+    if lf.body == ff.body {
+        return Err(p.err(cn, "socket_follower_body", "the follower and the line are on the same body"));
+    }
+    let dir = p.vec3_or("line_direction_vec", Vec3::new(1.0, 0.0, 0.0))?;
+    let n = dir.norm();
+    if !(n > 1e-12) || !dir.is_finite() {
+        return Err(p.err(p.get("line_direction_vec").unwrap_or(cn), "line_direction_vec", format!("must be a nonzero finite vector, found {} {} {}", dir.0[0], dir.0[1], dir.0[2])));
+    }
+    let pl = p.vec3_or("point_on_line", Vec3::ZERO)?;
+    let pf = p.vec3_or("point_on_follower", Vec3::ZERO)?;
+    for (field, v) in [("point_on_line", pl), ("point_on_follower", pf)] {
+        if !v.is_finite() {
+            return Err(p.err(p.get(field).unwrap_or(cn), field, "must be finite"));
+        }
+    }
+    Ok(Some(PointOnLine {
+        name: p.name.clone(),
+        line_body: lf.body,
+        line_direction: lf.x_bf.r.mul_vec(dir * (1.0 / n)),
+        point_on_line: lf.x_bf.apply(pl),
+        follower_body: ff.body,
+        point_on_follower: ff.x_bf.apply(pf),
+    }))
 }
 
 fn parse_contact_geometry(b: &Builder, g: Node) -> Result<ContactGeometry, ModelError> {
