@@ -6,6 +6,7 @@
                    [--report-interval 0.01] [--no-opensim]
     musco fmu build MODEL.osim -o PLANT.fmu [--outputs q,u,activation,...]
     musco bench fmu MODEL.osim [--set NAME=VALUE ...] [--t-end 1] [--step 0.001] [--accuracy 1e-6] [--repeat N]
+    musco run SCENARIO.toml [--out DIR] [--publish] [--connect ENDPOINT] [--run-id ID]
 
 Bad input (missing or unreadable files, invalid controls, bad numbers) is one
 line on stderr and exit code 2; a simulation that fails part-way is exit code 1.
@@ -127,6 +128,9 @@ def _build_parser() -> _Parser:
     from .record import add_arguments as record_arguments
 
     record_arguments(sub.add_parser("record", help="record runs published over zenoh into run folders"))
+    from .scenario import add_arguments as scenario_arguments
+
+    scenario_arguments(sub.add_parser("run", help="run a closed-loop scenario (TOML) into a results folder"))
     return p
 
 
@@ -319,6 +323,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 return _cmd_simulate(args)
             if args.command == "model":
                 return _cmd_add_foot_contact(args)
+            if args.command == "run":
+                from .scenario import main as scenario_main
+
+                return scenario_main(args)
             if args.command == "record":
                 from .record import main as record_main
 

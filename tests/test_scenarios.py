@@ -1,0 +1,253 @@
+"""Closed-loop scenarios (musco.scenario, ``musco run``): the bundled inverted-pendulum
+reflex experiment, the scenario checks, the model builder, and the run published live
+to ``musco record`` in another process over Zenoh on 127.0.0.1."""
+
+from __future__ import annotations
+
+import json
+import os
+import queue
+import re
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytestmark = [pytest.mark.native]
+
+REPO = Path(__file__).resolve().parents[1]
+SCENARIO = REPO / "scenarios" / "inverted_pendulum_reflex.toml"
+PENDULUM = REPO / "models" / "InvertedPendulum" / "inverted_pendulum_2muscles.osim"
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(autouse=True)
+def _fmu_cache(tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("MUSCO_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "musco-cache"))
+
+
+@pytest.fixture(scope="module")
+def pendulum_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[object, list[str]]:
+    from musco.scenario import run_scenario
+
+    os.environ.setdefault("MUSCO_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "musco-cache"))
+    lines: list[str] = []
+    run = run_scenario(SCENARIO, tmp_path_factory.mktemp("pendulum") / "out", say=lines.append)
+    return run, lines
+
+
+def test_pendulum_reflex_recovers_upright_within_one_second(pendulum_run: tuple[object, list[str]]) -> None:
+    run, lines = pendulum_run
+    m = run.metrics  # type: ignore[attr-defined]
+    assert m["completed"] and m["steps"] == 2000, m
+    assert m["coordinate"] == "theta" and m["tolerance_deg"] == 1.0
+    assert m["recovered"] and m["time_to_recover_s"] < 1.0, m
+    # it did fall first (the start speed is -2 rad/s), and stays upright after recovering
+    assert 1.0 < m["max_abs_error_deg"] < 10.0, m
+    theta = np.degrees(run.result["q.theta"])  # type: ignore[attr-defined]
+    t = run.result.time  # type: ignore[attr-defined]
+    assert np.all(np.abs(theta[t >= m["time_to_recover_s"]]) < 1.0)
+    assert run.result["u.theta"][0] == pytest.approx(-2.0)  # type: ignore[attr-defined]
+    assert m["master_time_per_step_s"] > 0 and m["wall_time_s"] > m["plant_time_s"] > 0
+    assert any("recovered" in s for s in lines), lines
+
+
+def test_pendulum_run_writes_the_results_folder(pendulum_run: tuple[object, list[str]]) -> None:
+    from musco.io.sto import read_sto
+
+    run, _ = pendulum_run
+    out = run.out_dir  # type: ignore[attr-defined]
+    for f in ("states.sto", "controls.sto", "metrics.json", "meta.json", "events.json", "run.log"):
+        assert (out / f).is_file() and (out / f).stat().st_size > 0, f
+    states = read_sto(out / "states.sto")
+    controls = read_sto(out / "controls.sto")
+    assert states.n_rows == controls.n_rows == 2001
+    assert {"q.theta", "activation.left", "fiber_length.right"} <= set(states.labels)
+    assert set(controls.labels) == {"excitation.left", "excitation.right"}
+    e = np.column_stack([controls["excitation.left"], controls["excitation.right"]])
+    assert np.all((e >= 0.01) & (e <= 1.0)) and e.max() > 0.1  # the reflex acted, within the limits
+    assert json.loads((out / "metrics.json").read_text())["time_to_recover_s"] == run.metrics["time_to_recover_s"]  # type: ignore[attr-defined]
+    assert [e["kind"] for e in json.loads((out / "events.json").read_text())] == ["start", "end"]
+    for name in ("angle", "activations", "fiber_lengths"):
+        png = out / "figures" / f"{name}.png"
+        data = png.read_bytes()
+        assert data.startswith(PNG) and len(data) > 5000, name
+    assert "recovered" in (out / "run.log").read_text()
+
+
+def test_bundled_pendulum_model_is_the_builders_output() -> None:
+    from musco.tools.builder import InvertedPendulumParameters, inverted_pendulum_osim
+
+    assert PENDULUM.read_text(encoding="utf-8") == inverted_pendulum_osim(InvertedPendulumParameters(default_speed=-2.0))
+
+
+def test_pendulum_model_loads_in_musco() -> None:
+    import musco
+
+    m = musco.Model.from_osim(PENDULUM)
+    assert m.coordinate_names == ["theta"] and m.muscle_names == ["left", "right"]
+    assert m.moment_arm("left", "theta") == pytest.approx(-m.moment_arm("right", "theta"))
+    assert m.moment_arm("left", "theta") == pytest.approx(0.15 / np.sqrt(2))
+
+
+@pytest.mark.opensim
+def test_pendulum_model_loads_in_opensim() -> None:
+    import opensim
+
+    model = opensim.Model(str(PENDULUM))
+    state = model.initSystem()
+    coord = model.getCoordinateSet().get("theta")
+    assert coord.getSpeedValue(state) == pytest.approx(-2.0)
+    assert model.getMuscles().getSize() == 2
+    assert model.getMuscles().get("left").getConcreteClassName() == "Thelen2003Muscle"
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    p = tmp_path / "s.toml"
+    p.write_text(f'[model]\nosim = "{PENDULUM}"\n' + text)
+    return p
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("[simulation]\nstep = 0.001\n", r"simulation\.duration: missing"),
+    ("[simulation]\nduration = 1\nstpe = 0.001\n", r"simulation\.stpe: unknown key"),
+    ("[simulation]\nduration = 1.0005\n", r"simulation\.duration: .* not a whole number of steps"),
+    ("[simulation]\nduration = 1\n[[controllers]]\ntype = \"magic\"\n", r"controllers\[0\]\.type: unknown type 'magic'"),
+    ("[simulation]\nduration = 1\n[[controllers]]\ntype = \"stretch_reflex\"\nmuscles = [\"left\"]\nkp = \"x\"\n",
+     r"controllers\[0\]\.kp: must be a finite number"),
+    ("[simulation]\nduration = 1\n[[controllers]]\ntype = \"stretch_reflex\"\nmuscles = [\"left\", \"biceps\"]\nkp = 1\n",
+     r"controllers\[0\]\.muscles: the FMU has no input 'excitation\.biceps'"),
+    ("[simulation]\nduration = 1\n[[controllers]]\ntype = \"stretch_reflex\"\nmuscles = [\"left\"]\nkp = 1\n"
+     "delay = 0.0105\n", r"controllers\[0\]\.delay"),
+    ("[simulation]\nduration = 1\n[[disturbances]]\ntype = \"force_pulses\"\ninput = \"force.rod.x\"\n"
+     "amplitude = [-10, 10]\n", r"disturbances\[0\]\.input: the FMU has no input 'force\.rod\.x' .*not in the FMU yet"),
+    ("[simulation]\nduration = 1\n[parameters]\nacuracy = 1e-6\n", r"parameters\.acuracy: not a parameter"),
+    ("[simulation]\nduration = 1\n[initial_state]\nphi = { value = 0.1 }\n", r"initial_state\.phi: no coordinate"),
+])
+def test_scenario_errors_name_the_key(tmp_path: Path, text: str, message: str) -> None:
+    from musco.scenario import ScenarioError, run_scenario
+
+    with pytest.raises(ScenarioError, match=message):
+        run_scenario(_write(tmp_path, text), tmp_path / "out", say=lambda s: None)
+
+
+def test_initial_state_needs_an_osim_model(tmp_path: Path) -> None:
+    from musco.scenario import ScenarioError, load_scenario
+
+    fmu = tmp_path / "plant.fmu"
+    fmu.write_bytes(b"")
+    p = tmp_path / "s.toml"
+    p.write_text('[model]\nfmu = "plant.fmu"\n[simulation]\nduration = 1\n[initial_state]\ntheta = { speed = 1.0 }\n')
+    with pytest.raises(ScenarioError, match=r"initial_state\.theta: an FMU has no start-value inputs"):
+        load_scenario(p)
+
+
+def test_run_command_reports_a_bad_scenario_in_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from musco.cli import main
+
+    assert main(["run", str(_write(tmp_path, "[simulation]\n")), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "simulation.duration: missing" in err and err.count("\n") == 1
+
+
+def test_other_controllers_and_initial_state(tmp_path: Path) -> None:
+    """constant + open-loop .sto + PID through the muscle gain matrix, start state from [initial_state]."""
+    from musco.io.sto import write_sto
+    from musco.scenario import run_scenario
+
+    write_sto(tmp_path / "ff.sto", [0.0, 0.5], ["left"], np.array([[0.02], [0.2]]))
+    p = _write(tmp_path, """
+[simulation]
+duration = 0.5
+step = 0.001
+[initial_state]
+theta = { value = 0.05, speed = 0.0 }
+[[controllers]]
+type = "constant"
+values = { right = 0.03 }
+[[controllers]]
+type = "sto"
+file = "ff.sto"
+[[controllers]]
+type = "pid"
+output = "q.theta"
+setpoint = 0.0
+kp = 200.0
+kd = 20.0
+muscles = ["left", "right"]
+[outputs]
+variables = ["q.theta", "u.theta", "activation.left", "activation.right"]
+figures = false
+""")
+    run = run_scenario(p, tmp_path / "out", say=lambda s: None)
+    r = run.result
+    assert r.completed and r["q.theta"][0] == pytest.approx(0.05)
+    # the PID (last) writes both excitations; θ > 0 needs a negative torque: the right muscle (moment arm < 0)
+    assert r["excitation.right"][0] > r["excitation.left"][0]
+    assert abs(r["q.theta"][-1]) < 0.05
+    assert not (tmp_path / "out" / "figures").exists()
+
+
+# --------------------------------------------------------------------------- zenoh, end to end
+
+
+def test_published_run_is_recorded_by_another_process_byte_for_byte(tmp_path: Path,
+                                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("zenoh")
+    from musco.cli import main
+
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO / "py"), os.environ.get("PYTHONPATH", "")]))
+    rec_dir, run_dir = tmp_path / "rec", tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "musco", "record", "--run", "pendulum-1", "--out", str(rec_dir),
+                             "--timeout", "30"], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True, env=env)
+    lines: list[str] = []
+    ready: queue.Queue[str] = queue.Queue()
+
+    def read() -> None:
+        assert proc.stderr is not None
+        for line in proc.stderr:
+            lines.append(line.rstrip("\n"))
+            m = re.search(r"listening on (tcp/127\.0\.0\.1:\d+)", line)
+            if m:
+                ready.put(m.group(1))
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    try:
+        try:
+            endpoint = ready.get(timeout=60)
+        except queue.Empty:
+            pytest.fail(f"musco record did not start listening within 60 s: {lines}")
+        code = main(["run", str(SCENARIO), "--out", str(run_dir), "--publish", "--connect", endpoint,
+                     "--run-id", "pendulum-1"])
+        assert code == 0, capsys.readouterr()
+        try:
+            assert proc.wait(timeout=60) == 0, lines
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"musco record did not finish within 60 s: {lines}")
+    finally:
+        if proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(timeout=10)
+        reader.join(timeout=10)
+        if proc.stderr is not None:
+            proc.stderr.close()
+    out = capsys.readouterr().out
+    assert "subscriber present" in out, out
+    metrics = json.loads((run_dir / "metrics.json").read_text())
+    assert metrics["recovered"] and metrics["time_to_recover_s"] < 1.0
+    pub = metrics["published"]
+    assert pub["rows"] == 2001
+    assert pub["recorders"] == [{"run_id": "pendulum-1", "ok": True, "rows": 2001, "messages": pub["messages"],
+                                 "lost_messages": 0, "lost_rows": 0, "lost_events": 0, "malformed": 0}]
+    assert any("2001 rows" in s and "0 state messages (0 rows) and 0 events lost" in s for s in lines), lines
+    for f in ("states.sto", "meta.json", "events.json"):
+        assert (rec_dir / f).read_bytes() == (run_dir / f).read_bytes(), f
