@@ -122,8 +122,8 @@ def _write(tmp_path: Path, text: str) -> Path:
      r"controllers\[0\]\.muscles: the FMU has no input 'excitation\.biceps'"),
     ("[simulation]\nduration = 1\n[[controllers]]\ntype = \"stretch_reflex\"\nmuscles = [\"left\"]\nkp = 1\n"
      "delay = 0.0105\n", r"controllers\[0\]\.delay"),
-    ("[simulation]\nduration = 1\n[[disturbances]]\ntype = \"force_pulses\"\ninput = \"force.rod.x\"\n"
-     "amplitude = [-10, 10]\n", r"disturbances\[0\]\.input: the FMU has no input 'force\.rod\.x' .*not in the FMU yet"),
+    ("[simulation]\nduration = 1\n[[disturbances]]\ntype = \"force_pulses\"\ninput = \"force.nobody.x\"\n"
+     "amplitude = [-10, 10]\n", r"disturbances\[0\]\.input: the FMU has no input 'force\.nobody\.x' \("),
     ("[simulation]\nduration = 1\n[parameters]\nacuracy = 1e-6\n", r"parameters\.acuracy: not a parameter"),
     ("[simulation]\nduration = 1\n[initial_state]\nphi = { value = 0.1 }\n", r"initial_state\.phi: no coordinate"),
 ])
@@ -251,3 +251,49 @@ def test_published_run_is_recorded_by_another_process_byte_for_byte(tmp_path: Pa
     assert any("2001 rows" in s and "0 state messages (0 rows) and 0 events lost" in s for s in lines), lines
     for f in ("states.sto", "meta.json", "events.json"):
         assert (rec_dir / f).read_bytes() == (run_dir / f).read_bytes(), f
+
+
+def test_without_the_reflex_the_pendulum_falls(tmp_path: Path) -> None:
+    from musco.scenario import run_scenario
+
+    text = SCENARIO.read_text().replace("kp = 8.0", "kp = 0.0").replace("kd = 0.5", "kd = 0.0")
+    text = text.replace('"../models/', f'"{REPO}/models/')
+    p = tmp_path / "no_reflex.toml"
+    p.write_text(text)
+    run = run_scenario(p, tmp_path / "out", say=lambda s: None)
+    assert not run.metrics["recovered"] and run.metrics["max_abs_error_deg"] > 20, run.metrics
+
+
+def test_force_pulses_are_seeded_and_added_to_the_input(tmp_path: Path) -> None:
+    """The FMU has no force.<body> inputs yet, so the pulses go onto an excitation here."""
+    from musco.scenario import run_scenario
+
+    def run(seed: int) -> tuple[np.ndarray, np.ndarray]:
+        p = _write(tmp_path, f"""
+[simulation]
+duration = 0.3
+[[controllers]]
+type = "constant"
+values = {{ left = 0.05, right = 0.05 }}
+[[disturbances]]
+type = "force_pulses"
+input = "excitation.left"
+count = 2
+amplitude = [0.2, 0.4]
+duration = 0.02
+window = [0.05, 0.25]
+seed = {seed}
+[outputs]
+figures = false
+""")
+        r = run_scenario(p, tmp_path / f"out{seed}", say=lambda s: None).result
+        assert r.completed
+        return r.time, r["excitation.left"]
+
+    t, e = run(7)
+    _, e_again = run(7)
+    _, e_other = run(8)
+    assert np.array_equal(e, e_again) and not np.array_equal(e, e_other)
+    on = e > 0.05 + 1e-12
+    assert 0.05 <= t[on].min() and t[on].max() < 0.25 + 0.02
+    assert 0.2 <= e[on].max() - 0.05 <= 0.8 and np.sum(on) >= 20  # two 20 ms pulses (may overlap)

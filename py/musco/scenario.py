@@ -684,8 +684,8 @@ def _make_disturbance(t: _Table, sc: Scenario, fmu_inputs: list[str]) -> _ForceP
     if name not in fmu_inputs:
         forces = [i for i in fmu_inputs if i.startswith("force.")]
         raise t.fail("input", f"the FMU has no input {name!r}"
-                     + ("" if forces else " (this FMU has no force.<body> inputs: body forces are not in the "
-                                          "FMU yet, see fmu/README.md, Limits); remove the disturbance"))
+                     + (f" (its body forces: {', '.join(forces)})" if forces
+                        else " (this FMU has no force.<body> inputs: it was built without them)"))
     rng = np.random.default_rng(seed)
     starts = np.sort(rng.uniform(window[0], window[1], count))
     amplitudes = rng.uniform(amp[0], amp[1], count)
@@ -857,7 +857,14 @@ def run_scenario(path: str | os.PathLike[str], out: str | os.PathLike[str] | Non
         log(f"publishing musco/run/{rid}/** (listening on {','.join(publisher.listen_endpoints) or 'config'}; "
             f"subscriber {'present' if publisher.has_subscribers else 'not yet seen'})")
     tap = _Tap(recorded, n_steps, sc.t_start, sc.step, publisher, log)
-    start_values = {d.name: 0.0 for d in disturbances}
+    written = {n for c in controllers for n in c.inputs}
+    by_name = {v.name: v for v in md.modelVariables}
+    start_values = {}
+    for d in disturbances:  # an input only disturbed starts at the FMU's start value (0 clamped to its range)
+        if d.name not in written:
+            v = by_name[d.name]
+            lo, hi = bounds[d.name]
+            start_values[d.name] = float(v.start) if v.start is not None else min(max(0.0, lo), hi)
     try:
         with CoSimulation(fmu, step=sc.step, outputs=recorded, parameters=sc.parameters, start_values=start_values,
                           controllers=[tap, *controllers], disturbances=disturbances, rollback=sc.rollback,
