@@ -297,3 +297,13 @@ figures = false
     on = e > 0.05 + 1e-12
     assert 0.05 <= t[on].min() and t[on].max() < 0.25 + 0.02
     assert 0.2 <= e[on].max() - 0.05 <= 0.8 and np.sum(on) >= 20  # two 20 ms pulses (may overlap)
+
+
+def test_long_runs_print_progress(tmp_path: Path) -> None:
+    from musco.scenario import run_scenario
+
+    lines: list[str] = []
+    run_scenario(SCENARIO, tmp_path / "out", say=lines.append, progress_every=0.0)
+    progress = [s for s in lines if s.startswith("t = ")]
+    assert len(progress) > 100 and re.search(r"step \d+/2000 \(\d+ %\)", progress[-1]), progress[-3:]
+    assert (tmp_path / "out" / "run.log").read_text().count("\n") == len(lines)

@@ -798,13 +798,17 @@ def _units(md: Any, names: Sequence[str]) -> dict[str, str]:
 
 def run_scenario(path: str | os.PathLike[str], out: str | os.PathLike[str] | None = None, *,
                  publish: bool = False, connect: Sequence[str] = (), run_id: str | None = None,
-                 wait_for_subscriber: float | None = None, say: Callable[[str], None] = print) -> ScenarioRun:
-    """Runs a scenario; writes the results folder (default ``runs/<name>``); returns what it did."""
+                 wait_for_subscriber: float | None = None, say: Callable[[str], None] = print,
+                 progress_every: float = 2.0) -> ScenarioRun:
+    """Runs a scenario; writes the results folder (default ``out/<name>``); returns what it did.
+
+    ``say`` gets each log line (also written to ``run.log``); a progress line comes every
+    ``progress_every`` seconds of wall time while the co-simulation runs."""
     from .cosim import CoSimulation
     from .publish import make_event, run_meta, write_run_folder
 
     sc = load_scenario(path)
-    out_dir = Path(out) if out is not None else Path("runs") / sc.name
+    out_dir = Path(out) if out is not None else Path("out") / sc.name
     out_dir.mkdir(parents=True, exist_ok=True)
     log_lines: list[str] = []
 
@@ -856,7 +860,7 @@ def run_scenario(path: str | os.PathLike[str], out: str | os.PathLike[str] | Non
         publisher.open()
         log(f"publishing musco/run/{rid}/** (listening on {','.join(publisher.listen_endpoints) or 'config'}; "
             f"subscriber {'present' if publisher.has_subscribers else 'not yet seen'})")
-    tap = _Tap(recorded, n_steps, sc.t_start, sc.step, publisher, log)
+    tap = _Tap(recorded, n_steps, sc.t_start, sc.step, publisher, log, progress_every)
     written = {n for c in controllers for n in c.inputs}
     by_name = {v.name: v for v in md.modelVariables}
     start_values = {}
@@ -924,7 +928,7 @@ def run_scenario(path: str | os.PathLike[str], out: str | os.PathLike[str] | Non
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The ``musco run`` options."""
     p.add_argument("scenario", metavar="SCENARIO.toml", help="scenario file")
-    p.add_argument("--out", metavar="DIR", help="results folder (default runs/<scenario name>)")
+    p.add_argument("--out", metavar="DIR", help="results folder (default out/<scenario name>)")
     p.add_argument("--publish", action="store_true", help="publish the run live over zenoh (musco/run/<id>/...)")
     p.add_argument("--connect", action="append", default=[], metavar="ENDPOINT",
                    help="zenoh endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable; with --publish)")
