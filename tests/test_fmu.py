@@ -44,7 +44,11 @@ def test_variables_follow_the_model(fmus: dict[str, Path], key: str) -> None:
     assert names[:4] == ["time", "accuracy", "max_step", "max_steps"]
     inputs = [v for v in md.modelVariables if v.causality == "input"]
     muscles = set(model.muscle_names)
-    assert [v.name for v in inputs] == [f"excitation.{a}" if a in muscles else f"control.{a}" for a in model.actuator_names]
+    n_act = len(model.actuator_names)
+    assert [v.name for v in inputs[:n_act]] == [f"excitation.{a}" if a in muscles else f"control.{a}" for a in model.actuator_names]
+    # then a force at each body's centre of mass (no contact half-space: no platform inputs)
+    assert all(v.name.startswith("force.") and v.unit == "N" for v in inputs[n_act:])
+    assert len(inputs) - n_act == 3 * sum(1 for n in names if n.startswith("force.") and n.endswith(".x"))
     for c in model.coordinate_names:
         assert f"q.{c}" in names and f"u.{c}" in names
     for m in model.muscle_names:
@@ -97,7 +101,7 @@ def test_cli_builds_an_fmu(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
 
     out = tmp_path / "plant.fmu"
     assert main(["fmu", "build", str(BUNDLED["double_pendulum"]), "-o", str(out), "--outputs", "q,u"]) == 0
-    assert "2 inputs, 4 outputs" in capsys.readouterr().out
+    assert "8 inputs, 4 outputs" in capsys.readouterr().out  # 2 torques + force.rod1|rod2.x|y|z
     assert main(["fmu", "build", str(BUNDLED["double_pendulum"]), "-o", str(out), "--outputs", "nope"]) == 2
     assert "unknown output group" in capsys.readouterr().err
     assert main(["fmu", "build", str(tmp_path / "missing.osim"), "-o", str(out)]) == 2

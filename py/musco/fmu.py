@@ -260,7 +260,7 @@ def input_variables(model_description: Any) -> dict[str, str]:
     of an fmpy model description."""
     out = {}
     for v in model_description.modelVariables:
-        if v.causality == "input":
+        if v.causality == "input" and v.name.startswith(("excitation.", "control.")):
             _, _, part = v.name.partition(".")
             out[_unquote(part)] = v.name
     return out

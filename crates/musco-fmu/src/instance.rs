@@ -192,6 +192,9 @@ pub struct Sim {
     pub inputs: Vec<f64>,
     /// inputs the plant holds now (actuator order)
     pub applied: Vec<f64>,
+    /// external inputs (body forces, platform motion) as set by the master
+    /// (`VariableTable::external` order); the plant holds them in its `Data`
+    pub external: Vec<f64>,
     /// value of every output at the current time, indexed by value reference
     pub outputs: Vec<f64>,
     /// whether `outputs` reflect the current inputs (direct feedthrough)
@@ -223,6 +226,7 @@ impl Sim {
             t_stop: None,
             applied: inputs.clone(),
             inputs,
+            external: table.external_vr.iter().map(|&vr| table.vars[vr as usize].start.unwrap_or(0.0)).collect(),
             outputs: vec![0.0; table.vars.len()],
             outputs_current: false,
             initialized: false,
@@ -247,6 +251,21 @@ impl Sim {
             u64::MAX
         } else {
             self.max_steps
+        }
+    }
+
+    /// Hands the external inputs to the plant (its `Data`), marking the
+    /// stored derivative stale if one changed.
+    pub fn apply_external(&mut self, table: &VariableTable) {
+        let mut changed = false;
+        for (e, &v) in table.external.iter().zip(&self.external) {
+            if e.get(&self.plant.data) != v {
+                e.set(&mut self.plant.data, v);
+                changed = true;
+            }
+        }
+        if changed {
+            self.plant.invalidate();
         }
     }
 
@@ -370,6 +389,9 @@ impl Instance {
             let mut plant = Plant::new(self.model.clone(), s.settings(), ControlTable::constant(&s.inputs))?;
             plant.integrator.max_attempts_per_advance = s.attempt_limit();
             plant.data.t = s.t_start;
+            for (e, &v) in self.table.external.iter().zip(&s.external) {
+                e.set(&mut plant.data, v);
+            }
             plant.equilibrate()?;
             plant.realize()?;
             Ok(plant)
@@ -405,7 +427,7 @@ impl Instance {
                 Quantity::MtuLength(m) => d.mtu_length[m],
                 Quantity::ComPos(k) => com.get_or_insert_with(|| center_of_mass(&self.model, d)).0 .0[k],
                 Quantity::ComVel(k) => com.get_or_insert_with(|| center_of_mass(&self.model, d)).1 .0[k],
-                Quantity::Time | Quantity::Parameter(_) | Quantity::Control(_) => continue,
+                Quantity::Time | Quantity::Parameter(_) | Quantity::Control(_) | Quantity::External(_) => continue,
             };
             s.outputs[vr as usize] = v;
         }
@@ -423,6 +445,7 @@ impl Instance {
             s.plant.set_controls(&s.inputs);
             s.applied.copy_from_slice(&s.inputs);
         }
+        s.apply_external(&self.table);
         if let Err(e) = s.plant.realize() {
             return self.report(Status::Error, func, &format!("cannot evaluate the outputs at t = {}: {e}", self.sim.plant.time()));
         }
@@ -456,6 +479,7 @@ impl Instance {
                 Quantity::Parameter(Parameter::MaxStep) => s.max_step,
                 Quantity::Parameter(Parameter::MaxSteps) => s.max_steps as f64,
                 Quantity::Control(i) => s.inputs[i],
+                Quantity::External(i) => s.external[i],
                 _ => s.outputs[vr as usize],
             };
         }
@@ -551,6 +575,7 @@ impl Instance {
                         self.sim.outputs_current = !self.table.has_feedthrough && self.sim.outputs_current;
                     }
                 }
+                Quantity::External(i) => self.sim.external[i] = v,
                 _ => unreachable!("checked above"),
             }
         }
@@ -579,6 +604,7 @@ impl Instance {
             s.plant.set_controls(&s.inputs);
             s.applied.copy_from_slice(&s.inputs);
         }
+        s.apply_external(&self.table);
         let y = s.plant.state();
         s.y_start.copy_from_slice(y);
         match s.plant.advance_to(t_end) {
@@ -634,4 +660,50 @@ impl Instance {
 
 fn fmt_bound(b: Option<f64>, none: &str) -> String {
     b.map(|v| v.to_string()).unwrap_or_else(|| none.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::options::OutputOptions;
+    use crate::variables::External;
+    use musco_model::Vec3;
+
+    /// A `force.<body>.*` input moves the plant exactly as `Data::applied_force`.
+    #[test]
+    fn body_force_input_is_applied_force() {
+        let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../models/DoublePendulum/double_pendulum.osim");
+        let model = Arc::new(Model::from_osim_file(&path).unwrap());
+        let table = VariableTable::new(&model, &OutputOptions::default()).unwrap();
+        let b = model.body_index("rod2").unwrap();
+        let f = Vec3::new(3.0, -1.5, 0.25);
+        let mut sim = Sim::new(&model, &table).unwrap();
+        for (i, e) in table.external.iter().enumerate() {
+            if let External::Force { body, axis } = *e {
+                if body == b {
+                    sim.external[i] = f.0[axis];
+                }
+            }
+        }
+        let settings = RkMersonSettings { accuracy: 1e-8, ..Default::default() };
+        let zero = vec![0.0; model.nu()];
+        sim.plant = Plant::new(model.clone(), settings.clone(), ControlTable::constant(&zero)).unwrap();
+        sim.plant.equilibrate().unwrap();
+        sim.apply_external(&table);
+        let mut plant = Plant::new(model.clone(), settings.clone(), ControlTable::constant(&zero)).unwrap();
+        plant.equilibrate().unwrap();
+        plant.data.applied_force[b] = f;
+        let mut free = Plant::new(model.clone(), settings.clone(), ControlTable::constant(&zero)).unwrap();
+        free.equilibrate().unwrap();
+        for k in 1..=50 {
+            let t = k as f64 * 0.01;
+            sim.plant.advance_to(t).unwrap();
+            plant.advance_to(t).unwrap();
+            free.advance_to(t).unwrap();
+        }
+        assert_eq!(sim.plant.state(), plant.state());
+        assert_eq!(sim.plant.data.applied_force[b], f, "the plant must hold the input");
+        let (a, c) = (sim.plant.state().to_vec(), free.state().to_vec());
+        assert!(a.iter().zip(&c).any(|(x, y)| (x - y).abs() > 1e-2), "the force changes the motion");
+    }
 }

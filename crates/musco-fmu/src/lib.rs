@@ -35,7 +35,7 @@ pub mod variables;
 pub const MODEL_IDENTIFIER: &str = "musco_plant";
 
 /// Version of the variable-table layout; part of the GUID.
-pub const TABLE_VERSION: u32 = 1;
+pub const TABLE_VERSION: u32 = 2;
 
 /// Log categories: name and meaning. Warnings, discards, errors and fatal
 /// errors are always passed to the logger; `logEvents` messages only when

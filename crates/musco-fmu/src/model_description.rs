@@ -31,9 +31,10 @@ fn num(v: f64) -> String {
 }
 
 /// The units used by the table, with their SI base-unit exponents.
-const UNITS: [(&str, &str); 6] = [
+const UNITS: [(&str, &str); 7] = [
     ("m", r#"m="1""#),
     ("m/s", r#"m="1" s="-1""#),
+    ("m/s2", r#"m="1" s="-2""#),
     ("N", r#"kg="1" m="1" s="-2""#),
     ("rad", r#"rad="1""#),
     ("rad/s", r#"rad="1" s="-1""#),

@@ -2,19 +2,21 @@
 //!
 //! In memory an FMU state is a clone of the instance's simulation (plant
 //! included) and its state-machine state. Serialized, it is the little-endian
-//! record below (format version 1): enough to continue bit for bit, because
+//! record below (format version 2): enough to continue bit for bit, because
 //! it carries the integrator's next step size and the derivative at the
 //! step start as well as time, state and inputs.
 //!
 //! | field | type |
 //! |---|---|
 //! | magic `MUSCOFMU` | 8 bytes |
-//! | format version (1) | u32 |
+//! | format version (2) | u32 |
 //! | GUID | u32 length + UTF-8 bytes |
 //! | state-machine state (index of `Machine::ALL`) | u8 |
 //! | time t [s] | f64 |
 //! | state y (`StateLayout` order) | u32 ny + ny × f64 |
 //! | inputs set by the master, inputs the plant holds (actuator order) | u32 nu + 2·nu × f64 |
+//! | external inputs (body forces, platform) set by the master | u32 ne + ne × f64 |
+//! | held by the plant: force at each body's centre of mass; platform position, velocity, acceleration | u32 nb + 3·nb × f64, 9 × f64 |
 //! | accuracy, accuracy set?, max_step, max_steps, tolerance?, tolerance, t_start, stop?, t_stop | f64, u8, f64, u64, u8, f64, f64, u8, f64 |
 //! | integrator: next step size h, steps taken, attempted, error-test failures | f64, 3 × u64 |
 //! | ẏ at the step start: valid?, ny × f64 (if valid) | u8 (+ f64s) |
@@ -31,7 +33,7 @@ pub const STATE_MAGIC: u64 = 0x6d75_7363_6f53_7461; // "muscoSta"
 /// First bytes of a serialized FMU state.
 pub const SERIAL_MAGIC: &[u8; 8] = b"MUSCOFMU";
 /// Version of the serialized format.
-pub const SERIAL_VERSION: u32 = 1;
+pub const SERIAL_VERSION: u32 = 2;
 
 /// An FMU state in memory.
 #[derive(Clone)]
@@ -146,6 +148,13 @@ pub fn serialize(snap: &Snapshot) -> Vec<u8> {
     w.f64s(&y);
     w.f64s(&s.inputs);
     s.applied.iter().for_each(|x| w.f64(*x));
+    w.f64s(&s.external);
+    let d = &s.plant.data;
+    w.u32(d.applied_force.len());
+    d.applied_force.iter().for_each(|f| f.0.iter().for_each(|x| w.f64(*x)));
+    for v in [d.platform_pos, d.platform_vel, d.platform_acc] {
+        v.0.iter().for_each(|x| w.f64(*x));
+    }
     w.f64(s.accuracy);
     w.bool(s.accuracy_set);
     w.f64(s.max_step);
@@ -205,6 +214,15 @@ impl Instance {
         for a in sim.applied.iter_mut() {
             *a = r.f64()?;
         }
+        r.f64s_into("the external inputs", &mut sim.external)?;
+        let nb = r.u32()?;
+        if nb != sim.plant.data.applied_force.len() {
+            return Err(format!("serialized FMU state has forces on {nb} bodies, this FMU has {}", sim.plant.data.applied_force.len()));
+        }
+        let mut held = vec![0.0; 3 * nb + 9];
+        for h in held.iter_mut() {
+            *h = r.f64()?;
+        }
         sim.accuracy = r.f64()?;
         sim.accuracy_set = r.bool()?;
         sim.max_step = r.f64()?;
@@ -255,6 +273,16 @@ impl Instance {
         integ.max_attempts_per_advance = sim.attempt_limit();
         sim.plant.integrator = integ;
         sim.plant.set_controls(&sim.applied);
+        {
+            let d = &mut sim.plant.data;
+            for (b, f) in d.applied_force.iter_mut().enumerate() {
+                f.0.copy_from_slice(&held[3 * b..3 * b + 3]);
+            }
+            let p = &held[3 * nb..];
+            d.platform_pos.0.copy_from_slice(&p[0..3]);
+            d.platform_vel.0.copy_from_slice(&p[3..6]);
+            d.platform_acc.0.copy_from_slice(&p[6..9]);
+        }
         match &f0 {
             Some(f) => sim.plant.set_state_and_derivative(t, &y, f),
             None => sim.plant.set_state(t, &y),

@@ -6,7 +6,9 @@
 //!
 //! Value references are the row indices, unique over all types: 0 is
 //! `time`, then the parameters (`max_steps` is the one Integer), the inputs
-//! (actuator order) and the outputs (group by group, in model order within
+//! (actuator order, then the body forces `force.<body>.x|y|z` in body
+//! order, then, for a model with a contact half-space fixed to ground, the
+//! platform motion `platform.pos|vel|acc.x|y|z`) and the outputs (group by group, in model order within
 //! a group).
 
 use crate::options::{OutputGroup, OutputOptions};
@@ -84,6 +86,8 @@ pub enum Quantity {
     Parameter(Parameter),
     /// control of actuator `i` (index into `model.actuators`)
     Control(usize),
+    /// an external input other than a control (index into `VariableTable::external`)
+    External(usize),
     /// coordinate value (index into `model.coordinates`)
     Q(usize),
     /// coordinate speed
@@ -97,6 +101,47 @@ pub enum Quantity {
     /// whole-body centre of mass, axis 0..3
     ComPos(usize),
     ComVel(usize),
+}
+
+/// What an external (non-actuator) input sets in the plant's `Data`; held
+/// until changed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum External {
+    /// `applied_force[body]` component `axis` (ground axes, at the centre of mass) [N]
+    Force { body: usize, axis: usize },
+    /// `platform_pos` component [m]
+    PlatformPos(usize),
+    /// `platform_vel` component [m/s]
+    PlatformVel(usize),
+    /// `platform_acc` component [m/s²]
+    PlatformAcc(usize),
+}
+
+impl External {
+    /// The value the plant holds.
+    pub fn get(self, d: &musco_dynamics::Data) -> f64 {
+        match self {
+            External::Force { body, axis } => d.applied_force[body].0[axis],
+            External::PlatformPos(k) => d.platform_pos.0[k],
+            External::PlatformVel(k) => d.platform_vel.0[k],
+            External::PlatformAcc(k) => d.platform_acc.0[k],
+        }
+    }
+    /// Sets the value the plant holds.
+    pub fn set(self, d: &mut musco_dynamics::Data, v: f64) {
+        match self {
+            External::Force { body, axis } => d.applied_force[body].0[axis] = v,
+            External::PlatformPos(k) => d.platform_pos.0[k] = v,
+            External::PlatformVel(k) => d.platform_vel.0[k] = v,
+            External::PlatformAcc(k) => d.platform_acc.0[k] = v,
+        }
+    }
+}
+
+/// Whether `model` has a contact half-space fixed to ground (the geometry
+/// the platform inputs move).
+pub fn has_ground_half_space(model: &Model) -> bool {
+    model.contact_geometry.iter().any(|g| g.body == 0 && g.shape == musco_model::ContactShape::HalfSpace)
 }
 
 /// One FMI scalar variable.
@@ -133,6 +178,10 @@ pub struct VariableTable {
     pub vars: Vec<Variable>,
     /// value reference of each actuator's input (actuator order)
     pub input_vr: Vec<u32>,
+    /// the external inputs (body forces, platform motion), in table order
+    pub external: Vec<External>,
+    /// value reference of each external input
+    pub external_vr: Vec<u32>,
     /// value references of the outputs, in table order
     pub output_vr: Vec<u32>,
     /// true when some output depends directly on an input
@@ -170,7 +219,7 @@ impl VariableTable {
     /// The table of `model` with the output groups of `options`.
     pub fn new(model: &Model, options: &OutputOptions) -> Result<VariableTable, String> {
         let layout = StateLayout::new(model);
-        let mut t = VariableTable { vars: Vec::new(), input_vr: Vec::new(), output_vr: Vec::new(), has_feedthrough: false };
+        let mut t = VariableTable { vars: Vec::new(), input_vr: Vec::new(), external: Vec::new(), external_vr: Vec::new(), output_vr: Vec::new(), has_feedthrough: false };
         let push = |t: &mut VariableTable, v: Variable| -> u32 {
             let vr = t.vars.len() as u32;
             t.vars.push(Variable { value_reference: vr, ..v });
@@ -236,6 +285,32 @@ impl VariableTable {
             let start = 0.0f64.clamp(lo, hi);
             let vr = push(&mut t, Variable { min: finite(lo), max: finite(hi), start: Some(start), ..base(name, Quantity::Control(i), Causality::Input, Variability::Continuous, None, desc) });
             t.input_vr.push(vr);
+        }
+        const AXES: [&str; 3] = ["x", "y", "z"];
+        for (b, body) in model.bodies.iter().enumerate().skip(1) {
+            for (k, axis) in AXES.iter().enumerate() {
+                let i = t.external.len();
+                let desc = format!("external force on body {} at its centre of mass, {axis} in ground (held until changed)", body.name);
+                let vr = push(&mut t, Variable { start: Some(0.0), ..base(format!("force.{}.{axis}", name_part(&body.name)), Quantity::External(i), Causality::Input, Variability::Continuous, Some("N"), desc) });
+                t.external.push(External::Force { body: b, axis: k });
+                t.external_vr.push(vr);
+            }
+        }
+        if has_ground_half_space(model) {
+            let kinds: [(&str, &'static str, &str, fn(usize) -> External); 3] = [
+                ("pos", "m", "translation", External::PlatformPos),
+                ("vel", "m/s", "velocity", External::PlatformVel),
+                ("acc", "m/s2", "acceleration (reported; contact forces depend on position and velocity)", External::PlatformAcc),
+            ];
+            for (what, unit, desc, make) in kinds {
+                for (k, axis) in AXES.iter().enumerate() {
+                    let i = t.external.len();
+                    let d = format!("support-surface (contact geometry fixed to ground) {desc}, {axis} in ground");
+                    let vr = push(&mut t, Variable { start: Some(0.0), ..base(format!("platform.{what}.{axis}"), Quantity::External(i), Causality::Input, Variability::Continuous, Some(unit), d) });
+                    t.external.push(make(k));
+                    t.external_vr.push(vr);
+                }
+            }
         }
         for group in options.groups() {
             match group {
