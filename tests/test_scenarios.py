@@ -307,3 +307,67 @@ def test_long_runs_print_progress(tmp_path: Path) -> None:
     progress = [s for s in lines if s.startswith("t = ")]
     assert len(progress) > 100 and re.search(r"step \d+/2000 \(\d+ %\)", progress[-1]), progress[-3:]
     assert (tmp_path / "out" / "run.log").read_text().count("\n") == len(lines)
+
+
+# --------------------------------------------------------------------------- arm and pole
+
+ARM_POLE = REPO / "models" / "ArmPole" / "arm26_pole.osim"
+ARM_POLE_SCENARIO = REPO / "scenarios" / "arm_pole_pid.toml"
+
+
+def test_bundled_arm_pole_model_is_the_builders_output() -> None:
+    from musco.tools.builder import arm_pole_osim, cylinder_inertia
+
+    arm26 = (REPO / "models" / "Arm26" / "arm26.osim").read_text(encoding="utf-8")
+    assert ARM_POLE.read_text(encoding="utf-8") == arm_pole_osim(arm26)
+    assert cylinder_inertia(10.0, 0.3, 0.025) == pytest.approx((0.0765625, 0.003125, 0.0765625))
+    assert "pole added by musco" in (REPO / "models" / "ArmPole" / "README.md").read_text()
+
+
+def test_arm_pole_model_loads_in_musco() -> None:
+    import musco
+
+    m = musco.Model.from_osim(ARM_POLE)
+    assert m.coordinate_names == ["r_shoulder_elev", "r_elbow_flex", "pole_angle"]
+    assert len(m.muscle_names) == 6
+    np.testing.assert_allclose(m.default_q(), [0.0, np.pi / 2, 0.0])
+    # moment arms along the constrained motion: an elbow-only muscle moves the shoulder too
+    assert abs(m.moment_arm("TRIlat", "r_shoulder_elev")) > 0.01
+
+
+@pytest.mark.opensim
+def test_arm_pole_model_loads_in_opensim() -> None:
+    import opensim
+
+    model = opensim.Model(str(ARM_POLE))
+    state = model.initSystem()
+    assert model.getConstraintSet().getSize() == 1
+    assert model.getConstraintSet().get(0).getConcreteClassName() == "PointOnLineConstraint"
+    hand = model.getBodySet().get("r_ulna_radius_hand")
+    p = hand.findStationLocationInGround(state, opensim.Vec3(0, -0.24, 0))
+    assert [p.get(i) for i in range(3)] == pytest.approx([0.228555, 0.5026, 0.1577], abs=1e-9)
+    r = model.getBodySet().get("pole").getTransformInGround(state).R()
+    assert r.get(1, 1) == pytest.approx(1.0, abs=1e-12)  # upright
+    assert model.getCoordinateSet().get("pole_angle").getValue(state) == 0.0
+
+
+def test_arm_pole_pid_keeps_the_pole_up(tmp_path: Path) -> None:
+    """The bundled arm-and-pole scenario, shortened to 3 s (5 pulses of up to ±30 N)."""
+    from musco.scenario import run_scenario
+
+    text = ARM_POLE_SCENARIO.read_text().replace('"../models/', f'"{REPO}/models/')
+    text = text.replace("duration = 10.0", "duration = 3.0").replace("count = 10", "count = 5")
+    text = text.replace("window = [0.5, 9.5]", "window = [0.5, 2.5]")
+    p = tmp_path / "arm_pole.toml"
+    p.write_text(text)
+    run = run_scenario(p, tmp_path / "out", say=lambda s: None)
+    m = run.metrics
+    assert m["completed"] and m["steps"] == 3000, m
+    assert m["coordinate"] == "pole_angle" and m["max_abs_error_deg"] < 3.0, m
+    force = run.result["force.pole.x"]
+    assert 5.0 < np.abs(force).max() <= 30.0  # the pulses hit the pole
+    out = run.out_dir
+    for f in ("states.sto", "controls.sto", "metrics.json", "run.log"):
+        assert (out / f).is_file() and (out / f).stat().st_size > 0, f
+    for name in ("angle", "activations", "fiber_lengths"):
+        assert (out / "figures" / f"{name}.png").read_bytes().startswith(PNG), name

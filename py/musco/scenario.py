@@ -43,6 +43,9 @@ input = "excitation.left"                  # onto one input, or
 # muscles = ["left", "right"]              # a generalised force through a MuscleGainMatrix
                                            # (moment arms at the default pose; an FMU
                                            # scenario gives moment_arms = [...] itself)
+# coordinate = "r_shoulder_elev"           # the force's coordinate (default the output's)
+# feedforward = { left = 0.05, ... }       # excitations the PID's part is added to (clamped)
+# add_outputs = { "q.x" = -0.1 }           # measured: output + Σ weight·other output
 
 [[controllers]]
 type = "stretch_reflex"
@@ -451,9 +454,18 @@ class _StoControls:
 
 class _PidController:
     def __init__(self, pid: Any, output: str, setpoint: float, inputs: list[str], step: float,
-                 gains: Any = None, lo: float = -math.inf, hi: float = math.inf) -> None:
+                 gains: Any = None, lo: float = -math.inf, hi: float = math.inf,
+                 feedforward: np.ndarray | None = None, e_lo: np.ndarray | None = None,
+                 e_hi: np.ndarray | None = None, add_outputs: Mapping[str, float] | None = None) -> None:
         self.pid = pid
-        self.outputs = [output]
+        # the measurement: the output plus weighted other outputs (e.g. a pole angle plus the hand's position)
+        self.weights = np.asarray(list(add_outputs.values()), float) if add_outputs else None
+        self.feedforward = feedforward
+        if feedforward is not None:  # e = clamp(e_ff + G⁺·max(τ, 0) + G⁻·min(τ, 0))
+            self._gp = np.asarray(gains.gains_positive)[:, 0].copy()
+            self._gn = np.asarray(gains.gains_negative)[:, 0].copy()
+            self._e_lo, self._e_hi = e_lo, e_hi
+        self.outputs = [output, *(add_outputs or {})]
         self.inputs = inputs
         self.setpoint = setpoint
         self.step = step
@@ -462,9 +474,12 @@ class _PidController:
         self._tau = np.zeros(1)
 
     def __call__(self, t: float, y: np.ndarray, u: np.ndarray) -> None:
-        v = self.pid.step(self.step, self.setpoint, float(y[0]))
+        meas = float(y[0]) if self.weights is None else float(y[0] + self.weights @ y[1:])
+        v = self.pid.step(self.step, self.setpoint, meas)
         if self.gains is None:
             u[0] = min(max(v, self.lo), self.hi)
+        elif self.feedforward is not None:
+            u[:] = np.clip(self.feedforward + (self._gp if v > 0 else self._gn) * v, self._e_lo, self._e_hi)
         else:
             self._tau[0] = v
             u[:] = self.gains.apply(self._tau)
@@ -590,6 +605,14 @@ def _make_controller(t: _Table, sc: Scenario, fmu_inputs: list[str], fmu_outputs
         pid = control.Pid(kp=t.number("kp", 1.0), ki=t.number("ki", 0.0), kd=t.number("kd", 0.0),
                           derivative_filter_time=t.number("derivative_filter_time", 0.0, non_negative=True),
                           output_min=lo, output_max=hi)
+        add_outputs: dict[str, float] = {}
+        if t.has("add_outputs"):
+            at = t.table("add_outputs")
+            for k in list(at.data):
+                if k not in fmu_outputs or k == output:
+                    raise at.fail(k, f"the FMU has no output {k!r} (or it is the PID's output)")
+                add_outputs[k] = at.number(k)
+            at.done()
         if t.has("input") == t.has("muscles"):
             raise t.fail("input", "give exactly one of input (one FMU input) and muscles (through a muscle gain matrix)")
         if t.has("input"):
@@ -597,9 +620,9 @@ def _make_controller(t: _Table, sc: Scenario, fmu_inputs: list[str], fmu_outputs
             if inp not in fmu_inputs:
                 raise t.fail("input", f"the FMU has no input {inp!r}")
             t.done()
-            return _PidController(pid, output, setpoint, [inp], sc.step, None, lo, hi)
+            return _PidController(pid, output, setpoint, [inp], sc.step, None, lo, hi, add_outputs=add_outputs)
         muscles = _muscle_list(t, "muscles", fmu_inputs, fmu_outputs)
-        coord = output.split(".", 1)[1]
+        coord = t.string("coordinate") if t.has("coordinate") else output.split(".", 1)[1]
         if t.has("moment_arms"):
             r = t.per_item("moment_arms", muscles)
             f0 = t.per_item("max_isometric_force", muscles)
@@ -610,14 +633,18 @@ def _make_controller(t: _Table, sc: Scenario, fmu_inputs: list[str], fmu_outputs
 
             m = Model.from_osim(sc.osim)
             if coord not in m.coordinate_names:
-                raise t.fail("output", f"{coord!r} is not a coordinate of the model")
+                raise t.fail("coordinate" if t.has("coordinate") else "output",
+                             f"{coord!r} is not a coordinate of the model")
             r = np.asarray([m.moment_arm(mu, coord) for mu in muscles])
-            f0 = t.per_item("max_isometric_force", muscles, default=_max_isometric_forces(sc.osim, muscles, t))
+            f0 = (t.per_item("max_isometric_force", muscles) if t.has("max_isometric_force")
+                  else _max_isometric_forces(sc.osim, muscles, t))
         lo_e = np.asarray([max(bounds[f"excitation.{m}"][0], 0.0) for m in muscles])
         hi_e = np.asarray([min(bounds[f"excitation.{m}"][1], 1.0) for m in muscles])
         gains = control.MuscleGainMatrix(r.reshape(1, -1), f0, excitation_min=lo_e, excitation_max=hi_e)
+        e_ff = t.per_item("feedforward", muscles) if t.has("feedforward") else None
         t.done()
-        return _PidController(pid, output, setpoint, [f"excitation.{m}" for m in muscles], sc.step, gains)
+        return _PidController(pid, output, setpoint, [f"excitation.{m}" for m in muscles], sc.step, gains,
+                              feedforward=e_ff, e_lo=lo_e, e_hi=hi_e, add_outputs=add_outputs)
     # stretch_reflex
     muscles = _muscle_list(t, "muscles", fmu_inputs, fmu_outputs, ("fiber_length", "fiber_velocity"))
     kp = t.per_item("kp", muscles)
@@ -640,7 +667,7 @@ def _make_controller(t: _Table, sc: Scenario, fmu_inputs: list[str], fmu_outputs
     return _Reflex(reflex, muscles, [f"excitation.{m}" for m in muscles], e_ff)
 
 
-def _max_isometric_forces(osim: Path, muscles: Sequence[str], t: _Table) -> float:
+def _max_isometric_forces(osim: Path, muscles: Sequence[str], t: _Table) -> np.ndarray:
     text = osim.read_text(encoding="utf-8")
     forces = []
     for mu in muscles:
@@ -648,9 +675,7 @@ def _max_isometric_forces(osim: Path, muscles: Sequence[str], t: _Table) -> floa
         if m is None:
             raise t.fail("max_isometric_force", f"not found for muscle {mu!r} in {osim}: give it")
         forces.append(float(m.group(1)))
-    if len(set(forces)) != 1:
-        raise t.fail("max_isometric_force", f"muscles differ ({forces}): give a table per muscle")
-    return forces[0]
+    return np.asarray(forces)
 
 
 class _ForcePulses:
