@@ -174,7 +174,7 @@ impl Data {
                 MuscleModel::Millard2012(mm) => mm.params().default_fiber_length,
             })
             .collect();
-        Data {
+        let mut data = Data {
             t: 0.0,
             q,
             u,
@@ -248,6 +248,9 @@ impl Data {
                     _ => None,
                 })
                 .collect(),
-        }
+        };
+        // Static wrap specifications of every path: part of a valid Data.
+        crate::path::init_specs(model, &mut data);
+        data
     }
 }

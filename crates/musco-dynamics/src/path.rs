@@ -67,7 +67,8 @@ impl PathData {
     }
 }
 
-/// Static wrap specifications of a muscle path (built once per Data).
+/// Static wrap specifications of every muscle path (called by `Data::new`;
+/// idempotent).
 pub fn init_specs(model: &Model, data: &mut Data) {
     for (m, muscle) in model.muscles.iter().enumerate() {
         let pd = &mut data.paths[m];

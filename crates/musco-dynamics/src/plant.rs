@@ -2,11 +2,10 @@
 //! controls from a table; `simulate` runs a whole forward simulation and
 //! reports the states at a fixed interval.
 
-use crate::constraints::{errors, project};
+use crate::constraints::project;
 use crate::data::Data;
 use crate::forward::{fwd_kinematics, DynamicsError};
 use crate::muscle::equilibrium;
-use crate::path::init_specs;
 use crate::rk_merson::{RkMerson, RkMersonSettings};
 use crate::state::StateLayout;
 use musco_model::Model;
@@ -132,8 +131,7 @@ impl Plant {
         if controls.n_actuators() != model.nu() {
             return Err(SimulationError::Settings(format!("controls: table has {} columns but the model has {} actuators", controls.n_actuators(), model.nu())));
         }
-        let mut data = Data::new(&model);
-        init_specs(&model, &mut data);
+        let data = Data::new(&model);
         let layout = StateLayout::new(&model);
         let integrator = RkMerson::new(settings, layout.ny).map_err(SimulationError::Settings)?;
         let y = vec![0.0; layout.ny];
@@ -221,7 +219,6 @@ impl Plant {
     /// the last one cut to end exactly at `t_end`).
     pub fn advance_to(&mut self, t_end: f64) -> Result<(), SimulationError> {
         let nq = self.layout.nq;
-        let ny = self.layout.ny;
         let mut t0 = self.data.t;
         if !self.integrator.f0_valid {
             self.layout.pack(&self.data, &mut self.integrator.y0);
@@ -269,7 +266,6 @@ impl Plant {
                 self.integrator.stats.error_test_failures += 1;
             }
         }
-        let _ = (ny, errors);
         Ok(())
     }
 

@@ -1172,7 +1172,8 @@ fn parse_smooth_contact(ctx: &Ctx, geoms: &[ContactGeometry], f: Node) -> Result
     Ok(ContactForceElement::SmoothSphereHalfSpace { name: p.name.clone(), sphere, half_space, contact })
 }
 
-fn field_of_msg(msg: &str) -> &str {
+/// The field named at the start of a validation message ("field: ...").
+pub(crate) fn field_of_msg(msg: &str) -> &str {
     msg.split(|c: char| c == ':' || c.is_whitespace()).next().unwrap_or("")
 }
 

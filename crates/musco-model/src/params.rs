@@ -2,7 +2,7 @@
 
 use crate::error::ModelError;
 use crate::model::{MuscleModel, RawObject, RawProperty};
-use crate::osim::{Ctx, Props};
+use crate::osim::{field_of_msg, Ctx, Props};
 use musco_muscle::millard_2012::{Millard2012, Millard2012Params};
 use musco_muscle::thelen_2003::Thelen2003Params;
 
@@ -97,15 +97,11 @@ fn thelen(ctx: &Ctx, p: &Props, raw: &[RawProperty], curves: &[RawObject]) -> Re
     }
     t.min_control = p.f64_or("min_control", t.min_control)?;
     t.max_control = p.f64_or("max_control", t.max_control)?;
-    t.validate().map_err(|m| p.err(p.node, field_of(&m), m.clone()))?;
-    let built = musco_muscle::thelen_2003::Thelen2003::new(t).map_err(|m| p.err(p.node, field_of(&m), m.clone()))?;
+    t.validate().map_err(|m| p.err(p.node, field_of_msg(&m), m.clone()))?;
+    let built = musco_muscle::thelen_2003::Thelen2003::new(t).map_err(|m| p.err(p.node, field_of_msg(&m), m.clone()))?;
     Ok(MuscleModel::Thelen2003(Box::new(built)))
 }
 
-/// The field named at the start of a validation message ("field: ...").
-fn field_of(msg: &str) -> &str {
-    msg.split(|c: char| c == ':' || c.is_whitespace()).next().unwrap_or("")
-}
 
 fn unknown(ctx: &Ctx, p: &Props, rp: &RawProperty, owner: &str) -> ModelError {
     ModelError::Invalid {
@@ -196,7 +192,7 @@ fn millard(ctx: &Ctx, p: &Props, raw: &[RawProperty], curves: &[RawObject]) -> R
     }
     t.min_control = p.f64_or("min_control", t.min_control)?;
     t.max_control = p.f64_or("max_control", t.max_control)?;
-    t.validate().map_err(|m| p.err(p.node, field_of(&m), m.clone()))?;
-    let built = Millard2012::new(t).map_err(|m| p.err(p.node, field_of(&m), m.clone()))?;
+    t.validate().map_err(|m| p.err(p.node, field_of_msg(&m), m.clone()))?;
+    let built = Millard2012::new(t).map_err(|m| p.err(p.node, field_of_msg(&m), m.clone()))?;
     Ok(MuscleModel::Millard2012(Box::new(built)))
 }

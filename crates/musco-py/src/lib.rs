@@ -320,9 +320,7 @@ fn parse_contact_mode(mode: &str) -> PyResult<musco_dynamics::ContactLoopMode> {
 }
 
 fn new_data(model: &Model) -> Data {
-    let mut d = Data::new(model);
-    musco_dynamics::path::init_specs(model, &mut d);
-    d
+    Data::new(model)
 }
 
 #[pymodule]
