@@ -309,6 +309,118 @@ impl NativeModel {
             analysis::moment_arm(&self.model, &mut data, m, c, q)
         })
     }
+
+    /// Active fibre force along the tendon [N] of a Thelen2003 `muscle` at
+    /// `activation` with a rigid tendon, as OpenSim 4.6's
+    /// `Thelen2003Muscle::calcInextensibleTendonActiveFiberForce` (used by
+    /// StaticOptimization with `use_muscle_physiology`): fibre length from
+    /// the path length `L` at `q` with the tendon at slack length
+    /// (`l = √(h² + (L − l_s)²)`, 0 N when `L − l_s` is below the minimum
+    /// along-tendon fibre length), fibre velocity `L̇·cos φ` from the
+    /// path's lengthening speed at `(q, u)`, and
+    /// `F = F0·a·f_L(l)·f_V(v)·cos φ`; the passive fibre force is left out.
+    /// `f_V` is the exact inverse of musco's Thelen force–velocity relation
+    /// (OpenSim stops its Newton inverse at a residual of 1e-6 in normalised
+    /// velocity).
+    #[pyo3(signature = (muscle, q, u, activation = 1.0))]
+    fn rigid_tendon_active_fiber_force(
+        &self,
+        muscle: &str,
+        q: PyReadonlyArray1<'_, f64>,
+        u: PyReadonlyArray1<'_, f64>,
+        activation: f64,
+    ) -> PyResult<f64> {
+        let m = self.model.muscle_index(muscle).ok_or_else(|| PyValueError::new_err(format!("no muscle named '{muscle}' in model '{}'", self.model.name)))?;
+        let (q, u) = (q.as_slice()?, u.as_slice()?);
+        check_q(&self.model, q)?;
+        check_q(&self.model, u)?;
+        let musco_model::MuscleModel::Thelen2003(t) = &self.model.muscles[m].model else {
+            return Err(PyValueError::new_err(format!("muscle '{muscle}' is not a Thelen2003Muscle; only Thelen2003Muscle is supported")));
+        };
+        let model = &*self.model;
+        guarded("rigid_tendon_active_fiber_force", || {
+            let mut data = new_data(model);
+            data.q.copy_from_slice(q);
+            data.u.copy_from_slice(u);
+            musco_dynamics::kinematics::fwd_position(model, &mut data);
+            musco_dynamics::kinematics::fwd_velocity(model, &mut data);
+            musco_dynamics::path::eval_path(model, &mut data, m);
+            let (len, speed) = (data.mtu_length[m], data.mtu_speed[m]);
+            let p = t.params();
+            let g = p.pennation_geometry();
+            let consts = (
+                p.optimal_fiber_length,
+                p.tendon_slack_length,
+                p.max_contraction_velocity,
+                p.max_isometric_force,
+                g.parallelogram_height,
+                g.min_fiber_length,
+                g.min_fiber_length_along_tendon,
+                p.minimum_activation,
+            );
+            let info = |a: f64, l: f64, mtu_len: f64, mtu_speed: f64| {
+                let o = t.calc_dynamics(a, a, l, mtu_len, mtu_speed);
+                (o.cos_pennation_angle, o.active_force_length, o.norm_fiber_velocity, o.force_velocity)
+            };
+            rigid_tendon_active_fiber_force_thelen(consts, info, activation, len, speed)
+        })
+    }
+}
+
+/// See `NativeModel::rigid_tendon_active_fiber_force`. The Thelen curves are
+/// reached through `Thelen2003::calc_dynamics` only (musco-py does not
+/// depend on musco-muscle directly): `f_L` and `φ` at the rigid-tendon fibre
+/// length are read from it, and `f_V(v)` is found by bisection on the
+/// musculotendon length fed to it, which moves `a·f_L·f_V = f_SE/cos φ − f_PE`
+/// and with it the normalised fibre velocity `calc_dynamics` maps that force
+/// to (monotonically increasing), until that velocity is `v`.
+/// `consts` = (l_opt, l_s, v_max, F0, h, l_min, l_min·cos φ_max, a_min);
+/// `info(a, l, mtu_length, mtu_speed)` = (cos φ, f_L, normalised fibre
+/// velocity, f_V) of `calc_dynamics`.
+fn rigid_tendon_active_fiber_force_thelen(
+    consts: (f64, f64, f64, f64, f64, f64, f64, f64),
+    info: impl Fn(f64, f64, f64, f64) -> (f64, f64, f64, f64),
+    activation: f64,
+    len: f64,
+    speed: f64,
+) -> f64 {
+    let (lopt, lts, vmax, f0, h, min_len, min_len_at, min_act) = consts;
+    let len_at = len - lts;
+    if len_at < min_len_at {
+        return 0.0;
+    }
+    let l = (h * h + len_at * len_at).sqrt();
+    if l <= min_len {
+        return 0.0;
+    }
+    let a = activation.clamp(min_act, 1.0);
+    let at = |mtu_len: f64| info(a, l, mtu_len, speed);
+    let (cosphi, fal, _, _) = at(len);
+    let target = speed * cosphi / (lopt * vmax);
+    // Tendon at slack: a·f_L·f_V = −f_PE ≤ 0, the slowest the relation gives.
+    let mut lo = l * cosphi + lts;
+    let (_, _, v_lo, fv_lo) = at(lo);
+    if target <= v_lo {
+        return f0 * a * fal * fv_lo.max(0.0) * cosphi;
+    }
+    let mut hi = lo + 0.01 * lts;
+    while at(hi).2 < target {
+        lo = hi;
+        hi = lo + 2.0 * (hi - (l * cosphi + lts));
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if at(mid).2 < target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let fv = at(0.5 * (lo + hi)).3;
+    f0 * a * fal * fv * cosphi
 }
 
 fn parse_contact_mode(mode: &str) -> PyResult<musco_dynamics::ContactLoopMode> {
