@@ -319,9 +319,9 @@ impl NativeModel {
     /// along-tendon fibre length), fibre velocity `L̇·cos φ` from the
     /// path's lengthening speed at `(q, u)`, and
     /// `F = F0·a·f_L(l)·f_V(v)·cos φ`; the passive fibre force is left out.
-    /// `f_V` is the exact inverse of musco's Thelen force–velocity relation
-    /// (OpenSim stops its Newton inverse at a residual of 1e-6 in normalised
-    /// velocity).
+    /// `f_V` by OpenSim's Newton inverse of the force–velocity relation
+    /// (`calcfvInv`, residual below 1e-6 in normalised velocity, 100
+    /// iterations; RuntimeError naming the muscle if it does not converge).
     #[pyo3(signature = (muscle, q, u, activation = 1.0))]
     fn rigid_tendon_active_fiber_force(
         &self,
@@ -346,81 +346,33 @@ impl NativeModel {
             musco_dynamics::kinematics::fwd_velocity(model, &mut data);
             musco_dynamics::path::eval_path(model, &mut data, m);
             let (len, speed) = (data.mtu_length[m], data.mtu_speed[m]);
-            let p = t.params();
-            let g = p.pennation_geometry();
-            let consts = (
-                p.optimal_fiber_length,
-                p.tendon_slack_length,
-                p.max_contraction_velocity,
-                p.max_isometric_force,
-                g.parallelogram_height,
-                g.min_fiber_length,
-                g.min_fiber_length_along_tendon,
-                p.minimum_activation,
-            );
-            let info = |a: f64, l: f64, mtu_len: f64, mtu_speed: f64| {
-                let o = t.calc_dynamics(a, a, l, mtu_len, mtu_speed);
-                (o.cos_pennation_angle, o.active_force_length, o.norm_fiber_velocity, o.force_velocity)
-            };
-            rigid_tendon_active_fiber_force_thelen(consts, info, activation, len, speed)
-        })
+            rigid_tendon_active_fiber_force_thelen(t.params(), activation, len, speed)
+        })?
+        .map_err(|e| PyRuntimeError::new_err(format!("muscle '{muscle}': {e}")))
     }
 }
 
-/// See `NativeModel::rigid_tendon_active_fiber_force`. The Thelen curves are
-/// reached through `Thelen2003::calc_dynamics` only (musco-py does not
-/// depend on musco-muscle directly): `f_L` and `φ` at the rigid-tendon fibre
-/// length are read from it, and `f_V(v)` is found by bisection on the
-/// musculotendon length fed to it, which moves `a·f_L·f_V = f_SE/cos φ − f_PE`
-/// and with it the normalised fibre velocity `calc_dynamics` maps that force
-/// to (monotonically increasing), until that velocity is `v`.
-/// `consts` = (l_opt, l_s, v_max, F0, h, l_min, l_min·cos φ_max, a_min);
-/// `info(a, l, mtu_length, mtu_speed)` = (cos φ, f_L, normalised fibre
-/// velocity, f_V) of `calc_dynamics`.
-fn rigid_tendon_active_fiber_force_thelen(
-    consts: (f64, f64, f64, f64, f64, f64, f64, f64),
-    info: impl Fn(f64, f64, f64, f64) -> (f64, f64, f64, f64),
-    activation: f64,
-    len: f64,
-    speed: f64,
-) -> f64 {
-    let (lopt, lts, vmax, f0, h, min_len, min_len_at, min_act) = consts;
-    let len_at = len - lts;
-    if len_at < min_len_at {
-        return 0.0;
+/// See `NativeModel::rigid_tendon_active_fiber_force`: OpenSim's
+/// `Thelen2003Muscle::calcInextensibleTendonActiveFiberForce` — fibre
+/// length with the tendon at slack (`MuscleFixedWidthPennationModel::
+/// calcFiberLength`), fibre velocity `L̇·cos φ`, `F0·a·f_L·f_V·cos φ` with
+/// `f_V` from `calcfvInv` (Newton, tolerance 1e-6, 100 iterations; an error
+/// when it does not converge, as OpenSim throws), zero at or below the
+/// minimum fibre length.
+fn rigid_tendon_active_fiber_force_thelen(p: &musco_muscle::thelen_2003::Thelen2003Params, activation: f64, len: f64, speed: f64) -> Result<f64, String> {
+    use musco_muscle::thelen_2003 as th;
+    let g = p.pennation_geometry();
+    let len_at = len - p.tendon_slack_length;
+    let l = if len_at >= g.min_fiber_length_along_tendon { (g.parallelogram_height * g.parallelogram_height + len_at * len_at).sqrt() } else { g.min_fiber_length };
+    if !(l > g.min_fiber_length) {
+        return Ok(0.0);
     }
-    let l = (h * h + len_at * len_at).sqrt();
-    if l <= min_len {
-        return 0.0;
-    }
-    let a = activation.clamp(min_act, 1.0);
-    let at = |mtu_len: f64| info(a, l, mtu_len, speed);
-    let (cosphi, fal, _, _) = at(len);
-    let target = speed * cosphi / (lopt * vmax);
-    // Tendon at slack: a·f_L·f_V = −f_PE ≤ 0, the slowest the relation gives.
-    let mut lo = l * cosphi + lts;
-    let (_, _, v_lo, fv_lo) = at(lo);
-    if target <= v_lo {
-        return f0 * a * fal * fv_lo.max(0.0) * cosphi;
-    }
-    let mut hi = lo + 0.01 * lts;
-    while at(hi).2 < target {
-        lo = hi;
-        hi = lo + 2.0 * (hi - (l * cosphi + lts));
-    }
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if mid <= lo || mid >= hi {
-            break;
-        }
-        if at(mid).2 < target {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let fv = at(0.5 * (lo + hi)).3;
-    f0 * a * fal * fv * cosphi
+    let cos_phi = th::calc_pennation_angle(p, l).cos();
+    let a = th::clamp_activation(p, activation);
+    let fal = th::calc_active_force_length(p, l.max(g.min_fiber_length) / p.optimal_fiber_length);
+    let v_n = speed * cos_phi / (p.optimal_fiber_length * p.max_contraction_velocity);
+    let fv = th::calc_force_velocity(p, a, fal, v_n, 1e-6, 100).map_err(|e| e.to_string())?;
+    Ok(p.max_isometric_force * a * fal * fv * cos_phi)
 }
 
 fn parse_contact_mode(mode: &str) -> PyResult<musco_dynamics::ContactLoopMode> {
