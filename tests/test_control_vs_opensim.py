@@ -25,6 +25,34 @@ import pytest
 pytestmark = [pytest.mark.native, pytest.mark.opensim]
 
 
+def _run_opensim_static_optimization(
+    osim, model_path: str, tmp_path: Path, so_window: tuple[float, float], tool_window: tuple[float, float], use_muscle_physiology: bool
+) -> None:
+    """OpenSim's StaticOptimization (Σa², tight convergence) through an
+    AnalyzeTool on ``tmp_path/motion.mot``; results in ``tmp_path/results``
+    with the prefix ``so_``."""
+    so = osim.StaticOptimization()
+    so.setStartTime(so_window[0])
+    so.setEndTime(so_window[1])
+    so.setUseMusclePhysiology(use_muscle_physiology)
+    so.setActivationExponent(2.0)
+    so.setConvergenceCriterion(1e-10)
+    so.setMaxIterations(2000)
+    tool = osim.AnalyzeTool()
+    tool.setName("so")
+    tool.setModelFilename(model_path)
+    tool.setCoordinatesFileName(str(tmp_path / "motion.mot"))
+    tool.setLowpassCutoffFrequency(-1.0)
+    tool.setInitialTime(tool_window[0])
+    tool.setFinalTime(tool_window[1])
+    tool.setOutputPrecision(16)
+    tool.setResultsDir(str(tmp_path / "results"))
+    tool.getAnalysisSet().cloneAndAppend(so)
+    setup = tmp_path / "setup.xml"
+    tool.printToXML(str(setup))
+    assert osim.AnalyzeTool(str(setup)).run()
+
+
 def test_static_optimizer_matches_opensim_static_optimization(models_dir: Path, tmp_path: Path) -> None:
     osim = pytest.importorskip("opensim")
     import musco
@@ -38,26 +66,7 @@ def test_static_optimizer_matches_opensim_static_optimization(models_dir: Path, 
     }
     musco.write_sto(tmp_path / "motion.mot", t, motion, in_degrees=True, name="motion")
 
-    so = osim.StaticOptimization()
-    so.setStartTime(0.0)
-    so.setEndTime(0.3)
-    so.setUseMusclePhysiology(False)
-    so.setActivationExponent(2.0)
-    so.setConvergenceCriterion(1e-10)
-    so.setMaxIterations(2000)
-    tool = osim.AnalyzeTool()
-    tool.setName("so")
-    tool.setModelFilename(model_path)
-    tool.setCoordinatesFileName(str(tmp_path / "motion.mot"))
-    tool.setLowpassCutoffFrequency(-1.0)
-    tool.setInitialTime(0.05)
-    tool.setFinalTime(0.24)
-    tool.setOutputPrecision(16)
-    tool.setResultsDir(str(tmp_path / "results"))
-    tool.getAnalysisSet().cloneAndAppend(so)
-    setup = tmp_path / "setup.xml"
-    tool.printToXML(str(setup))
-    assert osim.AnalyzeTool(str(setup)).run()
+    _run_opensim_static_optimization(osim, model_path, tmp_path, (0.0, 0.3), (0.05, 0.24), use_muscle_physiology=False)
     result = musco.read_sto(tmp_path / "results" / "so_StaticOptimization_activation.sto")
 
     model = osim.Model(model_path)
@@ -132,26 +141,7 @@ def _run_leg_static_optimization(models_dir: Path, tmp_path: Path, use_muscle_ph
     motion = {n: np.degrees(off + amp * np.sin(_W * t + ph)) for n, (off, amp, ph) in _LEG_MOTION.items()}
     musco.write_sto(tmp_path / "motion.mot", t, motion, in_degrees=True, name="motion")
 
-    so = osim.StaticOptimization()
-    so.setStartTime(0.0)
-    so.setEndTime(1.0)
-    so.setUseMusclePhysiology(use_muscle_physiology)
-    so.setActivationExponent(2.0)
-    so.setConvergenceCriterion(1e-10)
-    so.setMaxIterations(2000)
-    tool = osim.AnalyzeTool()
-    tool.setName("so")
-    tool.setModelFilename(str(model_path))
-    tool.setCoordinatesFileName(str(tmp_path / "motion.mot"))
-    tool.setLowpassCutoffFrequency(-1.0)
-    tool.setInitialTime(0.1)
-    tool.setFinalTime(0.9)
-    tool.setOutputPrecision(16)
-    tool.setResultsDir(str(tmp_path / "results"))
-    tool.getAnalysisSet().cloneAndAppend(so)
-    setup = tmp_path / "setup.xml"
-    tool.printToXML(str(setup))
-    assert osim.AnalyzeTool(str(setup)).run()
+    _run_opensim_static_optimization(osim, str(model_path), tmp_path, (0.0, 1.0), (0.1, 0.9), use_muscle_physiology)
     activation = musco.read_sto(tmp_path / "results" / "so_StaticOptimization_activation.sto")
     force = musco.read_sto(tmp_path / "results" / "so_StaticOptimization_force.sto")
     return model_path, activation, force
