@@ -34,7 +34,7 @@ fn main() {
             speeds[k] = d.mtu_speed[k];
         }
         let h = 1e-7;
-        let mut len_at = |s: f64, d: &mut Data| -> Vec<f64> {
+        let len_at = |s: f64, d: &mut Data| -> Vec<f64> {
             for i in 0..m.nq() {
                 d.q[i] = q0[i] + s * h * u0[i];
             }

@@ -11,6 +11,9 @@
 //! Algorithms are free functions over `(&Model, &mut Data)`; `Data` holds
 //! every mutable quantity and workspace so that steps do not allocate.
 
+// Validation is written `!(x > 0.0)` on purpose: NaN fails such tests.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod analysis;
 pub mod com;
 pub mod constraints;

@@ -82,7 +82,7 @@ fn body_velocities_match_finite_differences() {
             let v = d.body_v.clone();
             let (q0, u0) = (d.q.clone(), d.u.clone());
             let h = 1e-6;
-            let mut pos = |s: f64, d: &mut Data| {
+            let pos = |s: f64, d: &mut Data| {
                 for i in 0..m.nq() {
                     d.q[i] = q0[i] + s * h * u0[i];
                 }
@@ -141,7 +141,7 @@ fn velocity_product_terms_match_finite_differences() {
         let a = d.body_a.clone();
         let g = -m.gravity;
         let h = 1e-6;
-        let mut vel = |s: f64, d: &mut Data| {
+        let vel = |s: f64, d: &mut Data| {
             for i in 0..m.nq() {
                 d.q[i] = q0[i] + s * h * u0[i];
             }
@@ -208,7 +208,7 @@ fn center_of_mass_velocity_matches_finite_differences() {
         let (_, v) = center_of_mass(&m, &d);
         let (q0, u0) = (d.q.clone(), d.u.clone());
         let h = 1e-6;
-        let mut at = |s: f64, d: &mut Data| {
+        let at = |s: f64, d: &mut Data| {
             for i in 0..m.nq() {
                 d.q[i] = q0[i] + s * h * u0[i];
             }

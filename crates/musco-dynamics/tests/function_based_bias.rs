@@ -47,7 +47,7 @@ fn body_accel_error(mode: FunctionBasedBias) -> f64 {
     rnea(&m, &mut d, Some(&[0.0]), false);
     let a = d.body_a[1];
     let h = 1e-6;
-    let mut vel = |s: f64, d: &mut Data| {
+    let vel = |s: f64, d: &mut Data| {
         d.q[0] = q0 + s * h * u0;
         fwd_position(&m, d);
         fwd_velocity(&m, d);

@@ -23,6 +23,9 @@
 //! plant), `state` (FMU states and their byte format), `exports` (the 44
 //! `extern "C"` functions of FMI 2.0 and musco's build helpers).
 
+// Validation is written `!(x > 0.0)` on purpose: NaN fails such tests.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod exports;
 pub mod fmi2;
 pub mod instance;

@@ -265,6 +265,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::approx_constant)] // gait2392's knee abscissae (±120°, 60°, ... rounded to 6 digits as the .osim has them)
     fn simm_spline_interpolates_and_derivatives_match_finite_differences() {
         let x = vec![-2.0944, -1.74533, -1.39626, -1.0472, -0.698132, -0.349066, -0.174533, 0.197344, 0.337395, 0.490178, 1.52146, 2.0944];
         let y = vec![-0.0032, 0.00179, 0.00411, 0.0041, 0.00212, -0.001, -0.0031, -0.005227, -0.005435, -0.005574, -0.005435, -0.00525];

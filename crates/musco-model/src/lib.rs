@@ -7,6 +7,9 @@
 //! A model is parsed and validated once; simulation state lives elsewhere
 //! (`musco-dynamics::Data`).
 
+// Validation is written `!(x > 0.0)` on purpose: NaN fails such tests.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod error;
 pub mod function;
 pub mod math;
