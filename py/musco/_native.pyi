@@ -79,6 +79,31 @@ class NativeModel:
     def rigid_tendon_active_fiber_force(
         self, muscle: str, q: npt.NDArray[np.float64], u: npt.NDArray[np.float64], activation: float = 1.0
     ) -> float: ...
+    def moment_arm_matrix(
+        self, q: npt.NDArray[np.float64], coordinates: Sequence[str] | None = None
+    ) -> npt.NDArray[np.float64]: ...
+    def rigid_tendon_active_fiber_forces(
+        self, q: npt.NDArray[np.float64], u: npt.NDArray[np.float64], activation: float = 1.0
+    ) -> npt.NDArray[np.float64]: ...
+    def inverse_dynamics(
+        self,
+        q: npt.NDArray[np.float64],
+        u: npt.NDArray[np.float64],
+        udot: npt.NDArray[np.float64],
+        load_bodies: Sequence[int] | None = None,
+        load_forces: npt.NDArray[np.float64] | None = None,
+        load_points: npt.NDArray[np.float64] | None = None,
+        load_torques: npt.NDArray[np.float64] | None = None,
+    ) -> npt.NDArray[np.float64]: ...
+    def load_generalized_forces(
+        self,
+        q: npt.NDArray[np.float64],
+        load_bodies: Sequence[int],
+        load_forces: npt.NDArray[np.float64],
+        load_points: npt.NDArray[np.float64],
+        load_torques: npt.NDArray[np.float64],
+        points_in_body: bool = False,
+    ) -> npt.NDArray[np.float64]: ...
 
 # Controllers (crate musco-control; documented in musco.control) and any
 # other class not spelled out above.

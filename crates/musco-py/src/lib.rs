@@ -11,6 +11,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 mod control;
+mod frame;
 
 pyo3::create_exception!(_native, MuscoModelError, PyValueError, "Invalid or unsupported model file.");
 pyo3::create_exception!(_native, MuscoSimulationError, PyRuntimeError, "A simulation stopped early; .time and .states hold what was computed.");
@@ -43,6 +44,8 @@ type SimOut<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>, Vec<St
 #[pyclass(name = "NativeModel", module = "musco._native", frozen)]
 struct NativeModel {
     model: Arc<Model>,
+    /// Workspace of the per-frame batch methods (allocated once per model).
+    scratch: std::sync::Mutex<Data>,
 }
 
 fn check_q(model: &Model, q: &[f64]) -> PyResult<()> {
@@ -63,7 +66,10 @@ impl NativeModel {
     fn from_osim(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         let r = py.detach(|| guarded("model import", || Model::from_osim_file(&path)))?;
         match r {
-            Ok(m) => Ok(NativeModel { model: Arc::new(m) }),
+            Ok(m) => {
+                let scratch = std::sync::Mutex::new(Data::new(&m));
+                Ok(NativeModel { model: Arc::new(m), scratch })
+            }
             Err(e) => Err(model_error(py, &e)),
         }
     }
@@ -350,6 +356,148 @@ impl NativeModel {
         })?
         .map_err(|e| PyRuntimeError::new_err(format!("muscle '{muscle}': {e}")))
     }
+
+    /// Moment arms of every muscle (columns, `muscle_names` order) about
+    /// `coordinates` (rows; names, default all in `coordinate_names`
+    /// order) at `q`, shape (rows, muscles): `moment_arm` for every pair in
+    /// one position pass.
+    #[pyo3(signature = (q, coordinates = None))]
+    fn moment_arm_matrix<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>, coordinates: Option<Vec<String>>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let model = &*self.model;
+        let q = q.as_slice()?;
+        check_q(model, q)?;
+        let coords: Vec<usize> = match coordinates {
+            None => (0..model.nq()).collect(),
+            Some(names) => names
+                .iter()
+                .map(|n| model.coordinate_index(n).ok_or_else(|| PyValueError::new_err(format!("no coordinate named '{n}' in model '{}'", model.name))))
+                .collect::<PyResult<_>>()?,
+        };
+        let na = model.na();
+        let mut out = vec![0.0; coords.len() * na];
+        py.detach(|| guarded("moment_arm_matrix", || frame::moment_arm_matrix(model, &mut self.scratch.lock().unwrap_or_else(|e| e.into_inner()), q, &coords, &mut out)))?;
+        out.into_pyarray(py).reshape([coords.len(), na])
+    }
+
+    /// `rigid_tendon_active_fiber_force` of every muscle (`muscle_names`
+    /// order) at (q, u) and `activation`, in one kinematics pass.
+    #[pyo3(signature = (q, u, activation = 1.0))]
+    fn rigid_tendon_active_fiber_forces<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>, u: PyReadonlyArray1<'py, f64>, activation: f64) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let model = &*self.model;
+        let (q, u) = (q.as_slice()?, u.as_slice()?);
+        check_q(model, q)?;
+        check_q(model, u)?;
+        let mut out = vec![0.0; model.na()];
+        let r = py.detach(|| {
+            guarded("rigid_tendon_active_fiber_forces", || {
+                frame::rigid_tendon_active_fiber_forces(model, &mut self.scratch.lock().unwrap_or_else(|e| e.into_inner()), q, u, activation, &mut out)
+            })
+        })?;
+        match r {
+            Ok(()) => Ok(out.into_pyarray(py)),
+            Err((m, msg)) => {
+                let name = &model.muscles[m].name;
+                if msg.starts_with("is not") {
+                    Err(PyValueError::new_err(format!("muscle '{name}' {msg}")))
+                } else {
+                    Err(PyRuntimeError::new_err(format!("muscle '{name}': {msg}")))
+                }
+            }
+        }
+    }
+
+    /// Generalised forces τ [N·m or N] (`coordinate_names` order) that give
+    /// accelerations `udot` at (q, u) under gravity and the applied loads:
+    /// τ = M·u̇ + C·u + g − Σ Jᵀ·load. Load k is the force `load_forces[k]`
+    /// [N] at the point `load_points[k]` [m] plus the couple
+    /// `load_torques[k]` [N·m] on body `load_bodies[k]` (index into
+    /// `body_names`), all in ground — OpenSim's ExternalForce with force and
+    /// point expressed in ground. No other force element of the model acts
+    /// (muscles, actuators, contact are left out).
+    #[pyo3(signature = (q, u, udot, load_bodies = None, load_forces = None, load_points = None, load_torques = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn inverse_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+        u: PyReadonlyArray1<'py, f64>,
+        udot: PyReadonlyArray1<'py, f64>,
+        load_bodies: Option<Vec<usize>>,
+        load_forces: Option<PyReadonlyArray2<'py, f64>>,
+        load_points: Option<PyReadonlyArray2<'py, f64>>,
+        load_torques: Option<PyReadonlyArray2<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let model = &*self.model;
+        let (q, u, udot) = (q.as_slice()?, u.as_slice()?, udot.as_slice()?);
+        check_q(model, q)?;
+        check_q(model, u)?;
+        check_q(model, udot)?;
+        let loads = loads_from(model, load_bodies, load_forces, load_points, load_torques)?;
+        let mut out = vec![0.0; model.nq()];
+        py.detach(|| guarded("inverse_dynamics", || frame::inverse_dynamics(model, &mut self.scratch.lock().unwrap_or_else(|e| e.into_inner()), q, u, udot, &loads, &mut out)))?;
+        Ok(out.into_pyarray(py))
+    }
+
+    /// Generalised force (Jᵀ·load) of each load separately at `q`, shape
+    /// (loads, nq); loads as in `inverse_dynamics`, except that the points
+    /// are in the load's body frame when `points_in_body` (e.g. an OpenSim
+    /// PointActuator with `point_is_global = false`). A load of unit size
+    /// gives an actuator's column of generalised force per unit force.
+    #[pyo3(signature = (q, load_bodies, load_forces, load_points, load_torques, points_in_body = false))]
+    fn load_generalized_forces<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+        load_bodies: Vec<usize>,
+        load_forces: PyReadonlyArray2<'py, f64>,
+        load_points: PyReadonlyArray2<'py, f64>,
+        load_torques: PyReadonlyArray2<'py, f64>,
+        points_in_body: bool,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let model = &*self.model;
+        let q = q.as_slice()?;
+        check_q(model, q)?;
+        let loads = loads_from(model, Some(load_bodies), Some(load_forces), Some(load_points), Some(load_torques))?;
+        let nq = model.nq();
+        let mut out = vec![0.0; loads.len() * nq];
+        py.detach(|| guarded("load_generalized_forces", || frame::load_generalized_forces(model, &mut self.scratch.lock().unwrap_or_else(|e| e.into_inner()), q, &loads, points_in_body, &mut out)))?;
+        out.into_pyarray(py).reshape([loads.len(), nq])
+    }
+}
+
+/// Loads from per-load arrays (bodies, (n, 3) forces, points, torques; any
+/// of the arrays may be omitted as zeros once the bodies are given).
+fn loads_from(
+    model: &Model,
+    bodies: Option<Vec<usize>>,
+    forces: Option<PyReadonlyArray2<'_, f64>>,
+    points: Option<PyReadonlyArray2<'_, f64>>,
+    torques: Option<PyReadonlyArray2<'_, f64>>,
+) -> PyResult<Vec<frame::Load>> {
+    let bodies = bodies.unwrap_or_default();
+    let n = bodies.len();
+    let rows = |name: &str, a: Option<PyReadonlyArray2<'_, f64>>| -> PyResult<Vec<musco_model::Vec3>> {
+        let Some(a) = a else { return Ok(vec![musco_model::Vec3::ZERO; n]) };
+        let v = a.as_array();
+        if v.nrows() != n || v.ncols() != 3 {
+            return Err(PyValueError::new_err(format!("{name} must have shape ({n}, 3) (one row per load body), got ({}, {})", v.nrows(), v.ncols())));
+        }
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(PyValueError::new_err(format!("{name} has a non-finite value ({x})")));
+        }
+        Ok(v.rows().into_iter().map(|r| musco_model::Vec3::new(r[0], r[1], r[2])).collect())
+    };
+    let (f, p, t) = (rows("load_forces", forces)?, rows("load_points", points)?, rows("load_torques", torques)?);
+    bodies
+        .iter()
+        .enumerate()
+        .map(|(k, &b)| {
+            if b == 0 || b >= model.bodies.len() {
+                return Err(PyValueError::new_err(format!("load_bodies[{k}] = {b} is not a body index (1..{} in body_names; 0 is ground)", model.bodies.len() - 1)));
+            }
+            Ok(frame::Load { body: b, force: f[k], point: p[k], torque: t[k] })
+        })
+        .collect()
 }
 
 /// See `NativeModel::rigid_tendon_active_fiber_force`: OpenSim's
@@ -359,7 +507,7 @@ impl NativeModel {
 /// `f_V` from `calcfvInv` (Newton, tolerance 1e-6, 100 iterations; an error
 /// when it does not converge, as OpenSim throws), zero at or below the
 /// minimum fibre length.
-fn rigid_tendon_active_fiber_force_thelen(p: &musco_muscle::thelen_2003::Thelen2003Params, activation: f64, len: f64, speed: f64) -> Result<f64, String> {
+pub(crate) fn rigid_tendon_active_fiber_force_thelen(p: &musco_muscle::thelen_2003::Thelen2003Params, activation: f64, len: f64, speed: f64) -> Result<f64, String> {
     use musco_muscle::thelen_2003 as th;
     let g = p.pennation_geometry();
     let len_at = len - p.tendon_slack_length;
