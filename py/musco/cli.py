@@ -6,6 +6,8 @@
                    [--report-interval 0.01] [--no-opensim]
     musco fmu build MODEL.osim -o PLANT.fmu [--outputs q,u,activation,...]
     musco bench fmu MODEL.osim [--set NAME=VALUE ...] [--t-end 1] [--step 0.001] [--accuracy 1e-6] [--repeat N]
+    musco bench static-optimization [--start 0.6] [--end 1.0] [--repeat N] [--case-dir DIR]
+                   [--opensim-convergence 1e-4] [--opensim-max-iterations 100]
     musco run SCENARIO.toml [--out DIR] [--publish] [--connect ENDPOINT] [--run-id ID]
 
 Bad input (missing or unreadable files, invalid controls, bad numbers) is one
@@ -101,6 +103,22 @@ def _build_parser() -> _Parser:
     bf.add_argument("--accuracy", type=_positive("--accuracy"), default=1e-6, metavar="A",
                     help="integrator accuracy (default 1e-6)")
     bf.add_argument("--repeat", type=_count, default=3, metavar="N", help="runs of each; the best is reported (default 3)")
+
+    bs = bsub.add_parser("static-optimization",
+                         help="musco's static optimisation vs OpenSim's StaticOptimization on gait2392 walking (frames/s)")
+    bs.add_argument("--start", type=_positive("--start", allow_zero=True), default=0.6, metavar="T0",
+                    help="first frame time [s] (default 0.6; the kinematics cover 0.5..1.999 s)")
+    bs.add_argument("--end", type=_positive("--end", allow_zero=True), default=1.0, metavar="T1",
+                    help="last frame time [s] (default 1.0; OpenSim's own setup uses 0.5..2.0)")
+    bs.add_argument("--repeat", type=_count, default=3, metavar="N", help="musco passes; the best is reported (default 3)")
+    bs.add_argument("--case-dir", metavar="DIR", default=None,
+                    help="folder with the gait2392 subject01 walking files (default: models/Gait2392_Simbody/walk)")
+    bs.add_argument("--opensim-convergence", type=_positive("--opensim-convergence"), default=1e-4, metavar="C",
+                    help="OpenSim's convergence_criterion (default 1e-4, OpenSim's default)")
+    bs.add_argument("--opensim-max-iterations", type=_count, default=100, metavar="N",
+                    help="OpenSim's max_iterations (default 100, OpenSim's default)")
+    bs.add_argument("--no-opensim-overhead", action="store_true",
+                    help="skip the one-frame OpenSim run that measures its fixed cost")
 
     fm = sub.add_parser("fmu", help="FMI 2.0 co-simulation FMUs")
     fsub = fm.add_subparsers(dest="fmu", metavar="WHAT", parser_class=_Parser)
@@ -309,6 +327,24 @@ def _cmd_bench_fmu(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench_static_optimization(args: argparse.Namespace) -> int:
+    try:
+        import opensim
+    except ImportError:
+        raise UserError("bench static-optimization needs OpenSim 4.6 (pip install opensim==4.6)") from None
+    opensim.Logger.setLevelString(os.environ.get("MUSCO_OPENSIM_LOG", "Error"))  # IPOPT's per-frame lines, missing .vtp
+    from .bench_so import bench_static_optimization, default_case
+
+    if args.end < args.start:
+        raise UserError(f"--end ({args.end:g}) is before --start ({args.start:g})")
+    case = default_case(args.start, args.end, args.case_dir)
+    b = bench_static_optimization(case, repeat=args.repeat, convergence=args.opensim_convergence,
+                                  max_iterations=args.opensim_max_iterations,
+                                  opensim_overhead=not args.no_opensim_overhead)
+    print("\n".join(b.report()))
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``musco`` command; returns the exit code."""
     from .errors import ModelError, MuscoError
@@ -335,6 +371,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 return _cmd_fmu_build(args)
             if args.bench == "fmu":
                 return _cmd_bench_fmu(args)
+            if args.bench == "static-optimization":
+                return _cmd_bench_static_optimization(args)
             return _cmd_bench_forward(args)
         except UserError as e:
             print(f"{PROG}: error: {e}", file=sys.stderr)
