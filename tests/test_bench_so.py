@@ -1,0 +1,150 @@
+"""``musco bench static-optimization``'s case (gait2392 subject01 walking,
+92 Thelen2003 muscles, ground reactions, pelvis residuals) against OpenSim 4.6
+on a short window: the physics of each part of musco's frame, then the
+activations of the whole static optimisation (no timing asserted).
+
+* inverse dynamics: musco's τ against OpenSim's InverseDynamicsTool (muscles
+  excluded, same ExternalLoads) at the q, u, u̇ the tool uses (value and
+  derivatives of its degree-5 GCV spline of the coordinates);
+* moment arms: ``NativeModel.moment_arm_matrix`` against
+  ``Muscle.computeMomentArm`` for all 92 × 23 pairs at three frames;
+* activations: musco's QP against OpenSim's StaticOptimization (AnalyzeTool,
+  use_muscle_physiology, IPOPT converged tightly) on the same q, u, u̇ and
+  ground reactions.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytestmark = [pytest.mark.native, pytest.mark.opensim]
+
+WINDOW = (0.6, 0.64)  # 41 frames at 1 kHz
+
+
+@pytest.fixture(scope="module")
+def case_and_motion(tmp_path_factory: pytest.TempPathFactory):
+    pytest.importorskip("opensim")
+    from musco import bench_so
+
+    case = bench_so.default_case(*WINDOW)
+    work = tmp_path_factory.mktemp("bench_so")
+    return case, bench_so.prepare_motion(case, work), work
+
+
+def test_inverse_dynamics_matches_opensim_inverse_dynamics_tool(case_and_motion) -> None:
+    """Measured: max |Δτ| 5.0e-9 N·m (or N) over 41 frames × 23
+    coordinates (|τ| up to ~1e2–1e3)."""
+    osim = pytest.importorskip("opensim")
+    import musco
+    from musco import bench_so
+
+    case, motion, work = case_and_motion
+    coords_file, loads_file = bench_so._prepared_files(case, work)
+    tool = osim.InverseDynamicsTool()
+    tool.setName("id")
+    tool.setModelFileName(str(case.model))
+    tool.setCoordinatesFileName(str(coords_file))
+    tool.setExternalLoadsFileName(str(loads_file))
+    tool.setLowpassCutoffFrequency(-1.0)
+    tool.setStartTime(WINDOW[0])
+    tool.setEndTime(WINDOW[1])
+    excluded = osim.ArrayStr()
+    excluded.append("Muscles")
+    tool.setExcludedForces(excluded)
+    tool.setResultsDir(str(work / "id"))
+    tool.setOutputGenForceFileName("id.sto")
+    setup = work / "setup_id.xml"
+    tool.printToXML(str(setup))
+    assert osim.InverseDynamicsTool(str(setup)).run()
+    result = musco.read_sto(work / "id" / "id.sto")
+
+    # The tool's q, u, u̇: its GCV spline of the coordinates (radians) and the spline's derivatives.
+    model = osim.Model(str(case.model))
+    model.initSystem()
+    store = osim.Storage(str(coords_file))
+    model.getSimbodyEngine().convertDegreesToRadians(store)
+    splines = osim.GCVSplineSet(5, store)
+    native = musco._native.NativeModel.from_osim(str(case.model))
+    names = native.coordinate_names
+    bodies = [native.body_names.index(b) for b in motion.load_bodies]
+    np.testing.assert_allclose(result.time, motion.times, atol=1e-9)
+    worst = 0.0
+    for k, t in enumerate(motion.times):
+        x = osim.Vector(1, float(t))
+        q, u, udot = (np.array([osim.GCVSpline.safeDownCast(splines.get(c)).calcDerivative(osim.StdVectorInt([0] * order), x)
+                                if order else splines.get(c).calcValue(x) for c in names]) for order in (0, 1, 2))
+        tau = native.inverse_dynamics(q, u, udot, bodies, motion.forces[k], motion.points[k], motion.torques[k])
+        expected = np.array([result[c + ("_force" if c in ("pelvis_tx", "pelvis_ty", "pelvis_tz") else "_moment")][k] for c in names])
+        np.testing.assert_allclose(tau, expected, rtol=0, atol=1e-7, err_msg=f"t = {t}")
+        worst = max(worst, float(np.abs(tau - expected).max()))
+    print(f"max |tau_musco - tau_OpenSim| = {worst:.2e}")
+
+
+def test_moment_arm_matrix_matches_opensim_compute_moment_arm(case_and_motion) -> None:
+    """Measured: max |Δr| 2.6e-16 m (all 92 × 23 pairs, 3 frames)."""
+    osim = pytest.importorskip("opensim")
+    import musco
+
+    case, motion, _ = case_and_motion
+    model = osim.Model(str(case.model))
+    state = model.initSystem()
+    muscles = [model.getMuscles().get(i) for i in range(model.getMuscles().getSize())]
+    cs = model.getCoordinateSet()
+    coordinates = [cs.get(i) for i in range(cs.getSize())]
+    native = musco._native.NativeModel.from_osim(str(case.model))
+    assert native.muscle_names == [m.getName() for m in muscles]
+    assert native.coordinate_names == [c.getName() for c in coordinates]
+    worst = 0.0
+    for k in (0, len(motion.times) // 2, len(motion.times) - 1):
+        q = motion.q[k]
+        for c, value in zip(coordinates, q):
+            c.setValue(state, float(value), False)
+        model.realizePosition(state)
+        expected = np.array([[m.computeMomentArm(state, c) for m in muscles] for c in coordinates])
+        r = native.moment_arm_matrix(q)
+        np.testing.assert_allclose(r, expected, rtol=0, atol=1e-12, err_msg=f"t = {motion.times[k]}")
+        assert np.count_nonzero(np.abs(expected) > 1e-4) > 200  # many real moment arms, not a zero matrix
+        worst = max(worst, float(np.abs(r - expected).max()))
+    print(f"max |r_musco - r_OpenSim| = {worst:.2e}")
+
+
+def test_static_optimization_matches_opensim(case_and_motion) -> None:
+    """Same problem as OpenSim's (92 activations + 6 pelvis residual
+    controls, Σx², bounds, rigid-tendon forces, τ from inverse dynamics with
+    the ground reactions) solved by Clarabel and by IPOPT (convergence 1e-10).
+    Residual controls stay well inside ±1 (max ~0.16), so the muscles carry
+    the joints. Measured max |Δa| = 3.3e-6 over 41 frames × 92 muscles
+    (median of the per-frame maxima 2.5e-7)."""
+    pytest.importorskip("opensim")
+    from musco import bench_so
+
+    case, motion, work = case_and_motion
+    so = bench_so.MuscoStaticOptimization(case, motion, muscle_bounds=bench_so.opensim_muscle_bounds(case), tolerance=1e-10)
+    controls, statuses, _ = so.run()
+    assert statuses == ["Solved"] * len(motion.times)
+    osr = bench_so.run_opensim_static_optimization(case, work, convergence=1e-10, max_iterations=2000)
+    names = so.muscle_names + [a.name for a in so.actuators]
+    assert [a.name for a in so.actuators] == ["FX", "FY", "FZ", "MX", "MY", "MZ"]
+    np.testing.assert_allclose(osr.times, motion.times, atol=1e-9)
+    expected = osr.controls[:, [osr.names.index(n) for n in names]]
+    nm = so.nm
+    assert np.abs(expected[:, nm:]).max() < 0.5, "residuals must not dominate"
+    active = (expected[:, :nm] > so.lower[:nm] + 1e-3).sum(axis=1)
+    assert active.min() > 23, "more muscles strictly inside their bounds than coordinates: a real choice"
+    da = np.abs(controls[:, :nm] - expected[:, :nm])
+    np.testing.assert_allclose(controls[:, :nm], expected[:, :nm], rtol=0, atol=1e-5)
+    np.testing.assert_allclose(controls[:, nm:], expected[:, nm:], rtol=0, atol=1e-5)
+    # Both solutions meet musco's constraint R·(a∘F) + B·(x∘F_opt) = τ: OpenSim's
+    # activations produce the generalised forces musco's inverse dynamics requires.
+    k = len(motion.times) // 2
+    m = motion
+    tau = so.native.inverse_dynamics(m.q[k], m.u[k], m.udot[k], so.load_bodies, m.forces[k], m.points[k], m.torques[k])
+    so.frame(k)
+    produced = so.A @ (expected[k] * so.force)
+    np.testing.assert_allclose(produced, tau, rtol=0, atol=1e-4)
+    print(f"|R(a_OpenSim)F - tau| = {np.abs(produced - tau).max():.2e} (|tau| max {np.abs(tau).max():.0f})")
+    print(f"max |a_musco - a_OpenSim| = {da.max():.2e}; median per-frame max {np.median(da.max(axis=1)):.2e}")
