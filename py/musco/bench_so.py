@@ -544,6 +544,7 @@ def opensim_muscle_bounds(case: Case) -> tuple[np.ndarray, np.ndarray]:
 class StaticOptimizationBenchmark:
     case: Case
     frames: int
+    n_muscles: int
     musco_seconds: float  # best pass over all frames
     repeat: int
     opensim_seconds: float  # AnalyzeTool.run()
@@ -581,10 +582,10 @@ class StaticOptimizationBenchmark:
         c = self.case
         lines = [
             f"case      {Path(c.model).name}: {self.frames} frames, t = {c.start:g}..{c.end:g} s; "
-            f"{len(self.musco_controls[0]) - 92 if self.musco_controls.size else 0} residual actuators "
+            f"{self.n_muscles} muscles, {self.musco_controls.shape[1] - self.n_muscles} residual actuators "
             f"({Path(c.actuators).name}), ground reactions {Path(c.external_loads).name}",
             f"musco     {self.musco_fps:9.1f} frames/s  ({self.musco_seconds * 1e3 / self.frames:.3f} ms/frame, best of "
-            f"{self.repeat}; inverse dynamics + 92x23 moment arms + rigid-tendon forces + residual columns + Clarabel QP; "
+            f"{self.repeat}; inverse dynamics + all moment arms + rigid-tendon forces + residual columns + Clarabel QP; "
             f"inputs splined beforehand in {self.prepare_seconds:.2f} s)",
             "          per frame: " + ", ".join(f"{k} {v * 1e6:.0f} us" for k, v in self.breakdown.items()),
             f"opensim   {self.opensim_fps:9.1f} frames/s  ({self.opensim_seconds:.2f} s AnalyzeTool.run() / {self.opensim_frames} frames; "
@@ -656,7 +657,7 @@ def bench_static_optimization(case: Case | None = None, repeat: int = 3, converg
     for s in statuses:
         counts[s] = counts.get(s, 0) + 1
     return StaticOptimizationBenchmark(
-        case=case, frames=len(motion.times), musco_seconds=best, repeat=repeat, opensim_seconds=osr.run_seconds,
+        case=case, frames=len(motion.times), n_muscles=nm, musco_seconds=best, repeat=repeat, opensim_seconds=osr.run_seconds,
         opensim_frames=len(osr.times), opensim_load_seconds=osr.load_seconds, breakdown=parts, statuses=counts,
         max_activation_difference=float(dmask.max()), max_activation_difference_muscle=so.muscle_names[mmax],
         max_activation_difference_time=float(times_solved[kmax]),
