@@ -352,7 +352,7 @@ def test_arm_pole_model_loads_in_opensim() -> None:
 
 
 def test_arm_pole_pid_keeps_the_pole_up(tmp_path: Path) -> None:
-    """The bundled arm-and-pole scenario, shortened to 3 s (5 pulses of up to ±30 N)."""
+    """The bundled arm-and-pole scenario, shortened to 3 s (5 pulses of up to ±30 N; measured max 1.09°)."""
     from musco.scenario import run_scenario
 
     text = ARM_POLE_SCENARIO.read_text().replace('"../models/', f'"{REPO}/models/')
@@ -363,7 +363,7 @@ def test_arm_pole_pid_keeps_the_pole_up(tmp_path: Path) -> None:
     run = run_scenario(p, tmp_path / "out", say=lambda s: None)
     m = run.metrics
     assert m["completed"] and m["steps"] == 3000, m
-    assert m["coordinate"] == "pole_angle" and m["max_abs_error_deg"] < 3.0, m
+    assert m["coordinate"] == "pole_angle" and m["max_abs_error_deg"] <= 1.14, m
     force = run.result["force.pole.x"]
     assert 5.0 < np.abs(force).max() <= 30.0  # the pulses hit the pole
     out = run.out_dir
