@@ -148,3 +148,23 @@ def test_static_optimization_matches_opensim(case_and_motion) -> None:
     np.testing.assert_allclose(produced, tau, rtol=0, atol=1e-4)
     print(f"|R(a_OpenSim)F - tau| = {np.abs(produced - tau).max():.2e} (|tau| max {np.abs(tau).max():.0f})")
     print(f"max |a_musco - a_OpenSim| = {da.max():.2e}; median per-frame max {np.median(da.max(axis=1)):.2e}")
+
+
+def test_the_case_leaves_opensim_default_objects_alone(case_and_motion, models_dir: Path) -> None:
+    """The case's ExternalLoads and residual-actuator files carry a
+    ``<defaults>`` block (a Thelen2003Muscle with 10/40 ms activation time
+    constants among others) that OpenSim installs process-wide when it reads
+    them, silently changing every model loaded afterwards (this broke the
+    Tug_of_War comparison in the same pytest process). After the case has been
+    prepared and OpenSim's StaticOptimization run, a Thelen muscle that does not
+    set them still reads OpenSim's own 15/50 ms."""
+    osim = pytest.importorskip("opensim")
+    from musco import bench_so
+
+    case, _, work = case_and_motion
+    bench_so.run_opensim_static_optimization(bench_so.default_case(0.6, 0.602), work / "defaults_check")
+    xml = (models_dir / "Tug_of_War" / "Tug_of_War.osim").read_text()
+    assert "activation_time_constant" not in xml.split("<Thelen2003Muscle", 1)[1].split("</Thelen2003Muscle>", 1)[0]
+    model = osim.Model(str(models_dir / "Tug_of_War" / "Tug_of_War.osim"))
+    muscle = osim.Thelen2003Muscle.safeDownCast(model.getMuscles().get(0))
+    assert (muscle.get_activation_time_constant(), muscle.get_deactivation_time_constant()) == (0.015, 0.05)

@@ -52,8 +52,11 @@ included).
 
 from __future__ import annotations
 
+import json
 import math
 import os
+import subprocess
+import sys
 import tempfile
 import time
 import xml.etree.ElementTree as ET
@@ -121,11 +124,35 @@ def _opensim() -> Any:
 # --------------------------------------------------------------------------
 
 
+def _drop_defaults(tree: ET.ElementTree) -> None:
+    """Removes the document's ``<defaults>`` block. OpenSim installs the
+    objects of such a block (these files carry a Thelen2003Muscle, a
+    PointActuator, ...) as process-wide default objects when it reads the
+    file, changing every model it loads afterwards in the same process. The
+    objects in these files set every property themselves, so the block has
+    no effect on them."""
+    root = tree.getroot()
+    for parent in root.iter():
+        for child in list(parent):
+            if child.tag == "defaults":
+                parent.remove(child)
+
+
+def prepared_actuators(case: Case, workdir: str | os.PathLike[str]) -> Path:
+    """The residual-actuator file as given to OpenSim: without its
+    ``<defaults>`` block (see :func:`_drop_defaults`)."""
+    tree = ET.parse(case.actuators)
+    _drop_defaults(tree)
+    out = Path(workdir) / Path(case.actuators).name
+    tree.write(out)
+    return out
+
+
 def _prepared_files(case: Case, workdir: Path) -> tuple[Path, Path]:
     """(coordinates, external loads) as given to OpenSim: the coordinates
     with the ``inDegrees`` header fixed if asked, the ExternalLoads with an
     absolute data-file path (OpenSim resolves it against the working
-    directory)."""
+    directory) and without its ``<defaults>`` (see :func:`_drop_defaults`)."""
     for p in (case.model, case.coordinates, case.external_loads, case.actuators):
         if not Path(p).is_file():
             raise FileNotFoundError(f"{p}: no such file")
@@ -141,6 +168,7 @@ def _prepared_files(case: Case, workdir: Path) -> tuple[Path, Path]:
         coords = workdir / coords.name
         coords.write_text("".join(lines))
     tree = ET.parse(case.external_loads)
+    _drop_defaults(tree)
     node = tree.getroot().find(".//ExternalLoads/datafile")
     if node is None or not (node.text or "").strip():
         raise ValueError(f"{case.external_loads}: ExternalLoads has no <datafile>")
@@ -479,11 +507,46 @@ def run_opensim_static_optimization(case: Case, workdir: str | os.PathLike[str],
                                     max_iterations: int = 100) -> OpenSimRun:
     """OpenSim's StaticOptimization of ``case`` through an AnalyzeTool
     (use_muscle_physiology, exponent 2; residual force set appended to the
-    model's; coordinates not filtered). Results in ``workdir/so``."""
+    model's; coordinates not filtered). Results in ``workdir/so``.
+
+    It runs in a separate Python process, so that OpenSim's process-wide
+    state (default objects read from XML ``<defaults>`` blocks, its logger)
+    stays out of the caller's process and OpenSim is timed on its own; the
+    files it reads are the prepared copies without ``<defaults>`` (see
+    :func:`_drop_defaults`)."""
     import musco
 
-    osim = _opensim()
     workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    job = workdir / "opensim_job.json"
+    fields = {k: (str(v) if isinstance(v, Path) else v) for k, v in case.__dict__.items()}
+    job.write_text(json.dumps({"case": fields, "workdir": str(workdir), "convergence": convergence,
+                               "max_iterations": max_iterations}))
+    r = subprocess.run([sys.executable, "-m", "musco.bench_so", "--opensim-job", str(job)], capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"OpenSim's StaticOptimization (separate process) failed:\n{r.stderr[-4000:]}")
+    timing = json.loads((workdir / "opensim_timing.json").read_text())
+    results = workdir / "so"
+    act = musco.read_sto(results / "so_StaticOptimization_activation.sto")
+    frc = musco.read_sto(results / "so_StaticOptimization_force.sto")
+    names = list(act.labels)
+    controls = np.asarray(act.data, dtype=float)
+    forces = np.column_stack([np.asarray(frc[n], dtype=float) for n in names])
+    return OpenSimRun(np.asarray(act.time, dtype=float), names, controls, forces, timing["run_seconds"],
+                      timing["load_seconds"], results)
+
+
+def _opensim_job(job_file: str) -> None:
+    """The OpenSim side of :func:`run_opensim_static_optimization` (in its
+    own process): runs the AnalyzeTool and writes ``opensim_timing.json``."""
+    spec = json.loads(Path(job_file).read_text())
+    c = dict(spec["case"])
+    for k in ("model", "coordinates", "external_loads", "actuators"):
+        c[k] = Path(c[k])
+    case = Case(**c)
+    osim = _opensim()
+    workdir = Path(spec["workdir"])
+    convergence, max_iterations = spec["convergence"], spec["max_iterations"]
     coords, loads = _prepared_files(case, workdir)
     so = osim.StaticOptimization()
     so.setStartTime(case.start)
@@ -497,7 +560,7 @@ def run_opensim_static_optimization(case: Case, workdir: str | os.PathLike[str],
     tool.setName("so")
     tool.setModelFilename(str(Path(case.model).resolve()))
     files = osim.ArrayStr()
-    files.append(str(Path(case.actuators).resolve()))
+    files.append(str(prepared_actuators(case, workdir).resolve()))
     tool.setForceSetFiles(files)
     tool.setReplaceForceSet(False)
     tool.setExternalLoadsFileName(str(loads))
@@ -517,12 +580,7 @@ def run_opensim_static_optimization(case: Case, workdir: str | os.PathLike[str],
     if not run_tool.run():
         raise RuntimeError("OpenSim's AnalyzeTool.run() failed")
     t2 = time.perf_counter()
-    act = musco.read_sto(results / "so_StaticOptimization_activation.sto")
-    frc = musco.read_sto(results / "so_StaticOptimization_force.sto")
-    names = list(act.labels)
-    controls = np.asarray(act.data, dtype=float)
-    forces = np.column_stack([np.asarray(frc[n], dtype=float) for n in names])
-    return OpenSimRun(np.asarray(act.time, dtype=float), names, controls, forces, t2 - t1, t1 - t0, results)
+    (workdir / "opensim_timing.json").write_text(json.dumps({"run_seconds": t2 - t1, "load_seconds": t1 - t0}))
 
 
 def opensim_muscle_bounds(case: Case) -> tuple[np.ndarray, np.ndarray]:
@@ -666,3 +724,10 @@ def bench_static_optimization(case: Case | None = None, repeat: int = 3, converg
         max_residual_control_opensim=float(np.abs(os_controls[:, nm:]).max()) if os_controls.shape[1] > nm else 0.0,
         prepare_seconds=prepare, opensim_one_frame_seconds=one, musco_controls=controls, opensim=osr, motion=motion,
     )
+
+
+if __name__ == "__main__":  # the OpenSim worker of run_opensim_static_optimization
+    if len(sys.argv) == 3 and sys.argv[1] == "--opensim-job":
+        _opensim_job(sys.argv[2])
+    else:
+        sys.exit("usage: python -m musco.bench_so --opensim-job JOB.json")
