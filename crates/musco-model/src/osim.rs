@@ -32,6 +32,11 @@ pub(crate) struct Ctx<'a> {
     pub file: PathBuf,
     /// byte offset of the start of each line (line numbers in O(log n))
     pub line_starts: Vec<usize>,
+    /// the model's `<defaults>` objects by component type: OpenSim registers
+    /// them before it reads the model (`Object::updateDefaultObjectsFromXMLNode`),
+    /// so a component of that type starts from them and its own properties
+    /// override; a property neither sets takes OpenSim's built-in default
+    pub defaults: HashMap<String, roxmltree::NodeId>,
     _doc: std::marker::PhantomData<&'a ()>,
 }
 
@@ -39,7 +44,13 @@ impl<'a> Ctx<'a> {
     pub fn new(file: PathBuf, _doc: &'a Document<'a>, text: &str) -> Ctx<'a> {
         let mut line_starts = vec![0];
         line_starts.extend(text.bytes().enumerate().filter(|(_, b)| *b == b'\n').map(|(i, _)| i + 1));
-        Ctx { file, line_starts, _doc: std::marker::PhantomData }
+        let mut defaults = HashMap::new();
+        if let Some(d) = elements(_doc.root_element()).next().and_then(|model| child(model, "defaults")) {
+            for o in elements(d) {
+                defaults.entry(o.tag_name().name().to_string()).or_insert(o.id());
+            }
+        }
+        Ctx { file, line_starts, defaults, _doc: std::marker::PhantomData }
     }
     pub fn line(&self, n: Node) -> u32 {
         let pos = n.range().start;
@@ -97,8 +108,13 @@ impl<'c, 'a, 'i> Props<'c, 'a, 'i> {
     pub fn err(&self, n: Node, field: &str, msg: impl Into<String>) -> ModelError {
         self.ctx.invalid(n, &self.ctype, &self.name, field, msg)
     }
+    /// The component's property element, else that of the model's default
+    /// object of its type (see [`Ctx::defaults`]).
     pub fn get(&self, field: &str) -> Option<Node<'a, 'i>> {
-        child(self.node, field)
+        child(self.node, field).or_else(|| {
+            let id = *self.ctx.defaults.get(&self.ctype)?;
+            child(self.node.document().get_node(id)?, field)
+        })
     }
     pub fn f64_or(&self, field: &str, default: f64) -> Result<f64, ModelError> {
         match self.get(field) {
@@ -143,12 +159,15 @@ impl<'c, 'a, 'i> Props<'c, 'a, 'i> {
     pub fn str_or(&self, field: &str, default: &str) -> String {
         self.get(field).map(|n| text(n).to_string()).unwrap_or_else(|| default.to_string())
     }
-    /// Fails on any child element not in `known` (and not cosmetic).
+    /// Fails on any child element not in `known` (and not cosmetic), of the
+    /// component or of the model's default object of its type.
     pub fn only(&self, known: &[&str]) -> Result<(), ModelError> {
-        for c in elements(self.node) {
+        let default = self.ctx.defaults.get(&self.ctype).and_then(|id| self.node.document().get_node(*id));
+        for (c, from_default) in elements(self.node).map(|c| (c, false)).chain(default.into_iter().flat_map(elements).map(|c| (c, true))) {
             let t = c.tag_name().name();
             if !known.contains(&t) && !COSMETIC.contains(&t) {
-                return Err(self.err(c, t, format!("unknown property '{t}' for {}", self.ctype)));
+                let whose = if from_default { format!("the model's default {}", self.ctype) } else { self.ctype.clone() };
+                return Err(self.err(c, t, format!("unknown property '{t}' for {whose}")));
             }
         }
         Ok(())
@@ -1199,7 +1218,12 @@ fn parse_muscle(b: &Builder, coords: &[Coordinate], f: Node) -> Result<Muscle, M
     let mut raw = Vec::new();
     let mut curves = Vec::new();
     let mut path = None;
-    for c in elements(f) {
+    // The component's own properties, then those of the model's default
+    // object of its type that it leaves out (see `Ctx::defaults`).
+    let own: Vec<Node> = elements(f).collect();
+    let inherited = ctx.defaults.get(&p.ctype).and_then(|id| f.document().get_node(*id)).into_iter().flat_map(elements);
+    let inherited: Vec<Node> = inherited.filter(|d| d.tag_name().name() != "GeometryPath" && !own.iter().any(|c| c.tag_name() == d.tag_name())).collect();
+    for c in own.into_iter().chain(inherited) {
         let t = c.tag_name().name();
         match t {
             "GeometryPath" => path = Some(parse_path(b, &p, c)?),
