@@ -351,8 +351,12 @@ def test_arm_pole_model_loads_in_opensim() -> None:
     assert model.getCoordinateSet().get("pole_angle").getValue(state) == 0.0
 
 
+MAX_TILT_3S = 1.14  # [deg]; measured 1.09° (pin angle alone: 1.09°)
+
+
 def test_arm_pole_pid_keeps_the_pole_up(tmp_path: Path) -> None:
-    """The bundled arm-and-pole scenario, shortened to 3 s (5 pulses of up to ±30 N; measured max 1.09°)."""
+    """The bundled arm-and-pole scenario, shortened to 3 s (5 pulses of up to ±30 N); the metric is the
+    pole's tilt from vertical in ground (pin angle + shoulder + elbow, all about ground z)."""
     from musco.scenario import run_scenario
 
     text = ARM_POLE_SCENARIO.read_text().replace('"../models/', f'"{REPO}/models/')
@@ -363,7 +367,8 @@ def test_arm_pole_pid_keeps_the_pole_up(tmp_path: Path) -> None:
     run = run_scenario(p, tmp_path / "out", say=lambda s: None)
     m = run.metrics
     assert m["completed"] and m["steps"] == 3000, m
-    assert m["coordinate"] == "pole_angle" and m["max_abs_error_deg"] <= 1.14, m
+    assert m["coordinate"] == "pole_angle" and m["plus"] == {"q.r_shoulder_elev": 1.0, "q.r_elbow_flex": 1.0}, m
+    assert m["target_deg"] == 90.0 and m["max_abs_error_deg"] <= MAX_TILT_3S, m
     force = run.result["force.pole.x"]
     assert 5.0 < np.abs(force).max() <= 30.0  # the pulses hit the pole
     out = run.out_dir

@@ -67,6 +67,7 @@ figures = true
 
 [metrics]
 coordinate = "theta"                       # the angle the metrics are about
+plus = { "q.phi" = 1.0 }                   # optional: outputs added to it [rad], e.g. to measure in ground
 target = 0.0                               # [deg]
 tolerance = 1.0                            # [deg]: recovered when |θ − target| stays below
 ```
@@ -259,6 +260,9 @@ class Scenario:
     metric_target_deg: float
     metric_tolerance_deg: float
     raw: dict[str, Any] = field(default_factory=dict)
+    #: outputs added (with weights) to the metric coordinate, e.g. the joint
+    #: angles that carry a pinned body, to measure its angle in ground
+    metric_plus: dict[str, float] = field(default_factory=dict)
 
 
 def load_scenario(path: str | os.PathLike[str]) -> Scenario:
@@ -356,10 +360,17 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     coordinate = met.string("coordinate") if met.has("coordinate") else None
     target = met.number("target", 0.0)
     tolerance = met.number("tolerance", 1.0, positive=True)
+    plus: dict[str, float] = {}
+    if met.has("plus"):
+        pt = met.table("plus")
+        for k in list(pt.data):
+            plus[k] = pt.number(k)
+        pt.done()
     met.done()
     top.done()
     return Scenario(p, name, description, osim, fmu, fmu_outputs, duration, step, t_start, rollback, parameters,
-                    initial_state, controllers, disturbances, variables, figures, coordinate, target, tolerance, raw)
+                    initial_state, controllers, disturbances, variables, figures, coordinate, target, tolerance, raw,
+                    metric_plus=plus)
 
 
 # --------------------------------------------------------------------------- model → FMU (cached)
@@ -738,7 +749,7 @@ def compute_metrics(sc: Scenario, result: Any) -> dict[str, Any]:
         qs = [n for n in result.output_names if n.startswith("q.")]
         coord = qs[0][2:] if qs else None
     if coord is not None and f"q.{coord}" in result.output_names and len(result.time):
-        theta = np.degrees(result[f"q.{coord}"])
+        theta = np.degrees(result[f"q.{coord}"] + sum((w * result[n] for n, w in sc.metric_plus.items()), 0.0))
         err = theta - sc.metric_target_deg
         a = np.abs(err)
         outside = np.nonzero(a >= sc.metric_tolerance_deg)[0]
@@ -750,6 +761,7 @@ def compute_metrics(sc: Scenario, result: Any) -> dict[str, Any]:
             t_rec = None
         m.update({
             "coordinate": coord,
+            "plus": dict(sc.metric_plus),
             "target_deg": sc.metric_target_deg,
             "tolerance_deg": sc.metric_tolerance_deg,
             "max_abs_error_deg": float(a.max()),
@@ -856,14 +868,16 @@ def run_scenario(path: str | os.PathLike[str], out: str | os.PathLike[str] | Non
         for v in sc.output_variables:
             if v not in fmu_outputs:
                 raise ScenarioError(f"{sc.path}: outputs.variables: the FMU has no output {v!r}")
+    for v in sc.metric_plus:
+        if v not in fmu_outputs:
+            raise ScenarioError(f"{sc.path}: metrics.plus.{v}: the FMU has no output {v!r}")
     bounds = _bounds(md)
     controllers = [_make_controller(t, sc, fmu_inputs, fmu_outputs, bounds) for t in sc.controllers]
     disturbances = [_make_disturbance(t, sc, fmu_inputs) for t in sc.disturbances]
     recorded = list(sc.output_variables) if sc.output_variables is not None else list(fmu_outputs)
-    for c in controllers:  # controllers may read outputs not asked for
-        for n in c.outputs:
-            if n not in recorded:
-                recorded.append(n)
+    for n in [*(n for c in controllers for n in c.outputs), *sc.metric_plus]:  # read even if not asked for
+        if n not in recorded:
+            recorded.append(n)
     n_steps = int(round(sc.duration / sc.step))
     rid = run_id or sc.name
     units = _units(md, recorded)
@@ -938,7 +952,8 @@ def run_scenario(path: str | os.PathLike[str], out: str | os.PathLike[str] | Non
     summary = f"{out_dir}: {metrics['steps']} steps, master {1e6 * result.master_time_per_step:.1f} µs/step"
     if "max_abs_error_deg" in metrics:
         rec = metrics["time_to_recover_s"]
-        summary += (f", max |{metrics['coordinate']} − target| {metrics['max_abs_error_deg']:.3g}°, "
+        label = " + ".join([metrics["coordinate"], *(n[2:] if n.startswith("q.") else n for n in metrics["plus"])])
+        summary += (f", max |{label} − target| {metrics['max_abs_error_deg']:.3g}°, "
                     f"RMS {metrics['rms_error_deg']:.3g}°, "
                     + (f"recovered (|err| < {sc.metric_tolerance_deg:g}° from then on) after {rec:.3f} s"
                        if rec is not None else "not recovered"))
