@@ -376,3 +376,22 @@ def test_arm_pole_pid_keeps_the_pole_up(tmp_path: Path) -> None:
         assert (out / f).is_file() and (out / f).stat().st_size > 0, f
     for name in ("angle", "activations", "fiber_lengths"):
         assert (out / "figures" / f"{name}.png").read_bytes().startswith(PNG), name
+
+
+def test_metric_plus_names_an_fmu_output(tmp_path: Path) -> None:
+    """metrics.plus outputs are checked against the FMU before the run, and the
+    metric is the sum (here θ + 1·θ: twice the plain run's errors, exactly)."""
+    from musco.scenario import ScenarioError, run_scenario
+
+    base = SCENARIO.read_text().replace('"../models/', f'"{REPO}/models/').replace("duration = 2.0", "duration = 0.3")
+    bad = tmp_path / "bad.toml"
+    bad.write_text(base.replace("[metrics]", '[metrics]\nplus = { "q.nope" = 1.0 }'))
+    with pytest.raises(ScenarioError, match=r"metrics\.plus\.q\.nope"):
+        run_scenario(bad, tmp_path / "bad_out", say=lambda s: None)
+    plain, summed = tmp_path / "plain.toml", tmp_path / "summed.toml"
+    plain.write_text(base)
+    summed.write_text(base.replace("[metrics]", '[metrics]\nplus = { "q.theta" = 1.0 }'))
+    a = run_scenario(plain, tmp_path / "a", say=lambda s: None).metrics
+    b = run_scenario(summed, tmp_path / "b", say=lambda s: None).metrics
+    assert b["plus"] == {"q.theta": 1.0} and a["plus"] == {}
+    assert b["max_abs_error_deg"] == 2 * a["max_abs_error_deg"] and b["rms_error_deg"] == 2 * a["rms_error_deg"]
