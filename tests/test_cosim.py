@@ -111,3 +111,48 @@ def test_unknown_variables_are_named(arm26_fmu: Path) -> None:
         CoSimulation(arm26_fmu, controllers=[Constant({"excitation.NOPE": 1.0})])
     with pytest.raises(CoSimError, match="q.nothing"):
         CoSimulation(arm26_fmu, outputs=["q.nothing"])
+
+
+class _Sleepy(Constant):
+    """A controller that takes at least 2 ms per call."""
+
+    def __call__(self, t: float, y: np.ndarray, u: np.ndarray) -> None:
+        import time
+
+        time.sleep(2e-3)
+        super().__call__(t, y, u)
+
+
+class _SleepyObserver:
+    """A master-side observer (like the live publisher) that takes at least 2 ms per call."""
+
+    master_side = True
+    inputs: list[str] = []
+
+    def __init__(self, outputs: list[str]) -> None:
+        self.outputs = outputs
+
+    def __call__(self, t: float, y: np.ndarray, u: np.ndarray) -> None:
+        import time
+
+        time.sleep(2e-3)
+
+
+def test_master_time_excludes_controllers_and_includes_observers(arm26_fmu: Path) -> None:
+    """The master's own cost is wall time minus doStep minus the controllers'
+    (and disturbances') calls; a master-side observer counts as the master's."""
+    from musco.cosim import CoSimError, CoSimulation
+
+    exc = _excitations(0.5, 0.1)
+    with CoSimulation(arm26_fmu, step=1e-3, controllers=[_Sleepy(exc)], outputs=["q.r_elbow_flex"]) as cs:
+        res = cs.run(0.02)
+    assert res.controller_time_per_step >= 2e-3 > res.master_time_per_step, (res.controller_time_per_step,
+                                                                             res.master_time_per_step)
+    with CoSimulation(arm26_fmu, step=1e-3, controllers=[Constant(exc), _SleepyObserver(["q.r_elbow_flex"])],
+                      outputs=["q.r_elbow_flex"]) as cs:
+        res = cs.run(0.02)
+    assert res.master_time_per_step >= 2e-3 > res.controller_time_per_step
+    bad = _SleepyObserver([])
+    bad.inputs = ["excitation.BIClong"]
+    with pytest.raises(CoSimError, match="observer cannot write inputs"):
+        CoSimulation(arm26_fmu, controllers=[bad])

@@ -72,14 +72,23 @@ class CoSimResult:
     #: of which inside the FMU's doStep [s]
     plant_time: float = 0.0
     steps_retried: int = 0
+    #: of which inside the controllers' and disturbances' calls [s]
+    controller_time: float = 0.0
 
     @property
     def master_time_per_step(self) -> float:
         """The master's own cost per communication step [s]: loop, buffers and
-        FMI get/set calls (wall time minus the time inside doStep; controller
-        calls included)."""
+        FMI get/set calls (wall time minus the time inside doStep and inside
+        the controllers' and disturbances' calls; FMU instantiation and
+        initialisation included)."""
         n = max(len(self.time) - 1, 1)
-        return (self.wall_time - self.plant_time) / n
+        return (self.wall_time - self.plant_time - self.controller_time) / n
+
+    @property
+    def controller_time_per_step(self) -> float:
+        """Time per communication step inside the controllers' and
+        disturbances' calls [s]."""
+        return self.controller_time / max(len(self.time) - 1, 1)
 
     @property
     def completed(self) -> bool:
@@ -180,6 +189,13 @@ class CoSimulation:
         self._ctrl_maps = [
             (_index(self._out.names, c.outputs), _index(self._in.names, c.inputs)) for c in self.controllers
         ]
+        # Observers (controllers with ``master_side = True`` and no inputs, e.g. a
+        # live publisher) count as the master's own work, not as controller time.
+        for c in self.controllers:
+            if getattr(c, "master_side", False) and list(c.inputs):
+                raise CoSimError(f"{type(c).__name__}: a master-side observer cannot write inputs")
+        self._observers = [(c, m[0]) for c, m in zip(self.controllers, self._ctrl_maps) if getattr(c, "master_side", False)]
+        self._user = [(c, m) for c, m in zip(self.controllers, self._ctrl_maps) if not getattr(c, "master_side", False)]
 
     def _group(self, names: Sequence[str], causality: str) -> _Group:
         vrs = []
@@ -233,6 +249,7 @@ class CoSimulation:
         done = 0
         retried = 0
         plant = 0.0
+        ctrl_time = 0.0
         clock = _time.perf_counter
         t0_wall = clock()
         try:
@@ -249,12 +266,17 @@ class CoSimulation:
             fmu.enterInitializationMode()
             fmu.exitInitializationMode()
             comp = fmu.component
+            in_index = {name: i for i, name in enumerate(self._in.names)}
+            no_inputs = np.zeros(0)
             for k in range(n + 1):
                 t = float(time[k])
                 if no:
                     fmu.fmi2GetReal(comp, self._out.c_vrs, no, c_y)
                     outputs[k] = y_view
-                for c, (yi, ui) in zip(self.controllers, self._ctrl_maps):
+                for c, yi in self._observers:
+                    c(t, y_view[yi], no_inputs)
+                t_c = clock()
+                for c, (yi, ui) in self._user:
                     if isinstance(ui, slice):
                         c(t, y_view[yi], u[ui])  # views: written in place
                     else:
@@ -264,7 +286,8 @@ class CoSimulation:
                 u_view[:] = u
                 for d in self.disturbances:
                     for name, v in d(t).items():
-                        u_view[self._in.names.index(name)] += v
+                        u_view[in_index[name]] += v
+                ctrl_time += clock() - t_c
                 inputs[k] = u_view
                 done = k + 1
                 if k == n:
@@ -289,7 +312,8 @@ class CoSimulation:
                 pass
         wall = clock() - t0_wall
         return CoSimResult(time[:done], list(self._out.names), outputs[:done], list(self._in.names), inputs[:done],
-                           error=error, wall_time=wall, plant_time=plant, steps_retried=retried)
+                           error=error, wall_time=wall, plant_time=plant, steps_retried=retried,
+                           controller_time=ctrl_time)
 
     def _do_step(self, fmu: Any, exc: type, t: float, h: float) -> int:
         """One communication step, with optional rollback; returns retries."""

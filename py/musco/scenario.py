@@ -520,7 +520,10 @@ class _Reflex:
 
 
 class _Tap:
-    """Reads every recorded output each step: live publishing and progress."""
+    """Reads every recorded output each step: live publishing and progress
+    (the master's own work: timed with the master, not the controllers)."""
+
+    master_side = True
 
     def __init__(self, outputs: list[str], n_steps: int, t_start: float, step: float,
                  publisher: Any, say: Callable[[str], None], progress_every: float = 2.0) -> None:
@@ -742,6 +745,7 @@ def compute_metrics(sc: Scenario, result: Any) -> dict[str, Any]:
         "wall_time_s": result.wall_time,
         "plant_time_s": result.plant_time,
         "master_time_per_step_s": result.master_time_per_step,
+        "controller_time_per_step_s": result.controller_time_per_step,
         "steps_retried": result.steps_retried,
     }
     coord = sc.metric_coordinate
@@ -949,7 +953,8 @@ def run_scenario(path: str | os.PathLike[str], out: str | os.PathLike[str] | Non
         log(f"figures: {', '.join(str(f) for f in files)}")
     if result.error is not None:
         log(f"run stopped at t = {metrics['t_end']}: {result.error}")
-    summary = f"{out_dir}: {metrics['steps']} steps, master {1e6 * result.master_time_per_step:.1f} µs/step"
+    summary = (f"{out_dir}: {metrics['steps']} steps, master {1e6 * result.master_time_per_step:.1f} µs/step "
+               f"(controllers {1e6 * result.controller_time_per_step:.1f} µs/step)")
     if "max_abs_error_deg" in metrics:
         rec = metrics["time_to_recover_s"]
         label = " + ".join([metrics["coordinate"], *(n[2:] if n.startswith("q.") else n for n in metrics["plus"])])
