@@ -112,3 +112,60 @@ def test_gait2392_with_contact_same_physics_as_opensim(gait_contact: Path, oracl
     values = [n for n in ref.names if n.endswith("/value")]
     err = max(np.abs(res[n] - ref[n]).max() for n in values)
     assert math.degrees(err) < 1e-3, f"{math.degrees(err):.3g} deg"
+
+
+@pytest.mark.opensim
+def test_ground_reaction_and_centre_of_pressure_match_opensim(gait_contact: Path) -> None:
+    """musco's grf.<r|l> and cop.<r|l> outputs against the wrench OpenSim's
+    HuntCrossleyForce applies at the same states (its record values: each
+    body's force and torque about the body origin, in ground), taken along
+    musco's own standing trajectory: per foot, F = Σ F_b over calcn and toes
+    (their sphere–sphere forces cancel in the sum) and M_O = Σ (τ_b + p_b × F_b);
+    the centre of pressure as a force plate gives it, on the floor (through
+    the origin, normal n = +y): n × M_O / (n·F). Measured: both agree to
+    rounding (asserted 1e-9)."""
+    import opensim as osim
+
+    import musco
+
+    t_end = 0.5
+    model = musco.Model.from_osim(gait_contact)
+    controls = (np.array([0.0, t_end]), {a: np.full(2, 0.05) for a in model.actuator_names})
+    res = model.simulate(controls, t_end, accuracy=1e-7, report_interval=0.05, contact_mode="opensim")
+    om = osim.Model(str(gait_contact))
+    state = om.initSystem()
+    hc = om.getForceSet().get("foot_ground_contact")
+    labels = [hc.getRecordLabels().get(i) for i in range(hc.getRecordLabels().getSize())]
+    first = {}
+    for i, lab in enumerate(labels):
+        body = lab.split(".")[1]
+        first.setdefault(body, i)
+    checked = 0
+    for k, t in enumerate(res.time):
+        state.setTime(float(t))
+        for name in res.names:
+            om.setStateVariableValue(state, name, float(res[name][k]))
+        om.realizeDynamics(state)
+        rec = hc.getRecordValues(state)
+        vals = np.array([rec.get(i) for i in range(rec.getSize())])
+        for side in ("r", "l"):
+            f = np.zeros(3)
+            m = np.zeros(3)
+            for body in (f"calcn_{side}", f"toes_{side}"):
+                i = first[body]
+                fb, tb = vals[i:i + 3], vals[i + 3:i + 6]
+                pb = om.getBodySet().get(body).getPositionInGround(state)
+                pb = np.array([pb.get(j) for j in range(3)])
+                f += fb
+                m += tb + np.cross(pb, fb)
+            got_f = np.array([res[f"grf.{side}.{a}"][k] for a in "xyz"])
+            np.testing.assert_allclose(got_f, f, rtol=0, atol=1e-9 * max(1.0, np.abs(f).max()), err_msg=f"t = {t}, {side}")
+            got_cop = np.array([res[f"cop.{side}.{a}"][k] for a in "xyz"])
+            if f[1] > 1.0:
+                n = np.array([0.0, 1.0, 0.0])
+                cop = np.cross(n, m) / f[1]
+                np.testing.assert_allclose(got_cop, cop, rtol=0, atol=1e-9, err_msg=f"t = {t}, {side}")
+                checked += 1
+            else:
+                assert np.all(np.isnan(got_cop))
+    assert checked >= len(res.time)  # both feet carry weight most of the time

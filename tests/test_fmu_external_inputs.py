@@ -191,3 +191,48 @@ def test_fmu_states_carry_the_inputs(built) -> None:  # type: ignore[no-untyped-
     s.free()
     other.free()
     assert math.isfinite(first[-1][0])
+
+
+def test_contact_outputs_equal_musco_simulate_and_follow_the_platform(built, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    """The ``contact`` output group: ``grf.<r|l>.*`` and ``cop.<r|l>.*`` are
+    bit for bit ``musco simulate``'s outputs on the same grid (same plant,
+    same function), list the platform's position and velocity inputs as
+    dependencies, and follow a platform input at once (direct feedthrough),
+    before any step; a model without contact has no such outputs."""
+    import musco
+
+    model, _, _ = built["contact"]
+    fmu = musco.build_fmu(model, tmp_path / "contact_grf.fmu", outputs="q,contact")
+    unzip = extract(str(fmu), str(tmp_path / "contact_grf"))
+    md = read_model_description(unzip)
+    names = [f"{g}.{s}.{a}" for s in "rl" for g in ("grf", "cop") for a in "xyz"]
+    by_name = {v.name: v for v in md.modelVariables}
+    assert all(by_name[n].causality == "output" for n in names)
+    deps = {o.variable.name: sorted(d.name for d in (o.dependencies or [])) for o in md.outputs}
+    platform = sorted(f"platform.{w}.{a}" for w in ("pos", "vel") for a in "xyz")
+    assert all(deps[n] == platform for n in names), deps["grf.r.y"]
+
+    n = 20
+    s = Slave(unzip)
+    s.init()
+    rows = [s.outputs_now()]
+    grid = np.arange(n + 1) * H
+    for k in range(n):  # grid-exact steps (t_k + h_k == t_{k+1}), as musco.CoSimulation takes them
+        assert s.do_step(grid[k], grid[k + 1] - grid[k]) == OK, s.last_message()
+        rows.append(s.outputs_now())
+    cols = [s.outputs.index(nm) for nm in names]
+    res = musco.Model.from_osim(model).simulate(None, n * H, accuracy=1e-6, report_interval=H)
+    for j, nm in zip(cols, names):
+        fmu_col = np.array([r[j] for r in rows])
+        np.testing.assert_array_equal(fmu_col, res[nm], err_msg=nm)
+    assert rows[-1][s.outputs.index("grf.r.y")] > 100.0  # standing on the floor
+
+    st, before = s.get_real(["grf.r.y", "cop.r.y"])
+    assert st == OK
+    assert s.set_real({"platform.pos.y": 0.002}) == OK  # floor 2 mm higher: deeper contact, at once
+    st, after = s.get_real(["grf.r.y", "cop.r.y"])
+    assert st == OK and after[0] > before[0] + 10.0, (before, after)
+    assert after[1] == pytest.approx(0.002, abs=1e-12)  # the centre of pressure is on the raised floor
+    s.free()
+    plain = extract(str(musco.build_fmu(GAIT2392, tmp_path / "plain.fmu", outputs="q,contact")), str(tmp_path / "plain"))
+    assert not any(v.name.startswith(("grf.", "cop.")) for v in read_model_description(plain).modelVariables)

@@ -128,7 +128,7 @@ def _build_parser() -> _Parser:
     fb.add_argument("-o", "--out", required=True, metavar="PLANT.fmu", help="FMU file to write")
     fb.add_argument("--outputs", metavar="GROUPS",
                     help="comma-separated output groups: q,u,activation,fiber_length,fiber_velocity,"
-                         "tendon_force,mtu_length,com (default all)")
+                         "tendon_force,mtu_length,com,contact (default all; contact: grf.<r|l>.*, cop.<r|l>.*)")
 
     mo = sub.add_parser("model", help="model-editing tools that write .osim files")
     msub = mo.add_subparsers(dest="model_tool", metavar="TOOL", parser_class=_Parser)

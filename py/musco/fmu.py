@@ -53,7 +53,7 @@ __all__ = [
 MODEL_IDENTIFIER = "musco_plant"
 
 #: Output groups an FMU can expose (``--outputs``); all by default.
-OUTPUT_GROUPS = ("q", "u", "activation", "fiber_length", "fiber_velocity", "tendon_force", "mtu_length", "com")
+OUTPUT_GROUPS = ("q", "u", "activation", "fiber_length", "fiber_velocity", "tendon_force", "mtu_length", "com", "contact")
 
 _REPO = Path(__file__).resolve().parents[2]
 

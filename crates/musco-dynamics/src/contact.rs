@@ -47,6 +47,8 @@ fn apply(model: &Model, data: &mut Data, gs: usize, gh: usize, f: &mc::ContactFo
     data.contact_force[gs] += fs;
     data.contact_normal_force[gs] += f.normal_force;
     data.contact_point[gs] += p * f.normal_force;
+    data.contact_moment[gs] += p.cross(fs);
+    data.contact_halfspace[gs] = Some(gh);
 }
 
 /// Adds every contact force to `body_f` and fills the per-sphere results.
@@ -59,6 +61,8 @@ pub fn fwd_contact(model: &Model, data: &mut Data) {
         data.contact_force[g] = Vec3::ZERO;
         data.contact_normal_force[g] = 0.0;
         data.contact_point[g] = Vec3::ZERO;
+        data.contact_moment[g] = Vec3::ZERO;
+        data.contact_halfspace[g] = None;
     }
     for (k, cf) in model.contact_forces.iter().enumerate() {
         match cf {
@@ -85,7 +89,7 @@ pub fn fwd_contact(model: &Model, data: &mut Data) {
             }
         }
     }
-    // Centre of pressure: normal-force-weighted mean of the contact points.
+    // Each sphere's contact point: normal-force-weighted mean of its contacts' points.
     for g in 0..model.contact_geometry.len() {
         let n = data.contact_normal_force[g];
         if n > 0.0 {
@@ -106,21 +110,36 @@ pub fn body_side(name: &str) -> Option<char> {
 }
 
 /// Ground reaction force [N] on the bodies of `side` ('r' or 'l') and its
-/// centre of pressure [m] (normal-force-weighted mean of the contact
-/// points; NaN without contact), from the last `fwd_contact`.
+/// centre of pressure [m], from the last `fwd_contact`. The centre of
+/// pressure is a force plate's: the point on the surface of the half-space
+/// the foot touches where the ground-contact wrench has no moment in the
+/// surface's plane, c + n × M_c / (n·F) for the surface through c with
+/// outward normal n (at the platform's current place); NaN when the foot
+/// does not push on the surface (n·F ≤ 0). With several half-spaces, the
+/// first one the foot's spheres touch is used.
 pub fn ground_reaction(model: &Model, data: &Data, side: char) -> (Vec3, Vec3) {
     let mut f = Vec3::ZERO;
-    let mut p = Vec3::ZERO;
-    let mut n = 0.0;
+    let mut m = Vec3::ZERO;
+    let mut surface = None;
     for (g, geom) in model.contact_geometry.iter().enumerate() {
         if body_side(&model.bodies[geom.body].name) != Some(side) {
             continue;
         }
         f += data.contact_force[g];
-        let ng = data.contact_normal_force[g];
-        p += data.contact_point[g] * ng;
-        n += ng;
+        m += data.contact_moment[g];
+        surface = surface.or(data.contact_halfspace[g]);
     }
-    let cop = if n > 0.0 { p * (1.0 / n) } else { Vec3::new(f64::NAN, f64::NAN, f64::NAN) };
-    (f, cop)
+    let nan = Vec3::new(f64::NAN, f64::NAN, f64::NAN);
+    let Some(h) = surface else { return (f, nan) };
+    let pose = placement(model, data, h).pose;
+    let r = musco_model::Mat33(pose.rotation);
+    // OpenSim's ContactHalfSpace is the region x > 0 of its frame: outward normal −x.
+    let n = -r.mul_vec(Vec3::new(1.0, 0.0, 0.0));
+    let c = Vec3(pose.origin);
+    let fn_ = n.dot(f);
+    if !(fn_ > 0.0) {
+        return (f, nan);
+    }
+    let m_c = m - c.cross(f);
+    (f, c + n.cross(m_c) * (1.0 / fn_))
 }

@@ -141,6 +141,10 @@ pub struct Data {
     pub contact_normal_force: Vec<f64>,
     /// per contact geometry: normal-force-weighted contact point [m] (ng)
     pub contact_point: Vec<Vec3>,
+    /// per contact geometry: Σ p × f of its ground contacts about the
+    /// ground origin [N·m], and the half-space it last touched
+    pub contact_moment: Vec<Vec3>,
+    pub contact_halfspace: Vec<Option<usize>>,
     /// per contact force element: placement workspace
     pub contact_placements: Vec<Vec<musco_contact::Placement>>,
     /// per contact force element: sort workspace (HuntCrossleyForce only)
@@ -229,6 +233,8 @@ impl Data {
             contact_force: vec![Vec3::ZERO; model.contact_geometry.len()],
             contact_normal_force: vec![0.0; model.contact_geometry.len()],
             contact_point: vec![Vec3::ZERO; model.contact_geometry.len()],
+            contact_moment: vec![Vec3::ZERO; model.contact_geometry.len()],
+            contact_halfspace: vec![None; model.contact_geometry.len()],
             contact_placements: model
                 .contact_forces
                 .iter()

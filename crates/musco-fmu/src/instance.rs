@@ -416,6 +416,7 @@ impl Instance {
         let s = &mut self.sim;
         let d = &s.plant.data;
         let mut com = None;
+        let mut reaction: [Option<(musco_model::Vec3, musco_model::Vec3)>; 2] = [None, None];
         for &vr in &self.table.output_vr {
             let v = match self.table.vars[vr as usize].quantity {
                 Quantity::Q(i) => d.q[i],
@@ -427,6 +428,8 @@ impl Instance {
                 Quantity::MtuLength(m) => d.mtu_length[m],
                 Quantity::ComPos(k) => com.get_or_insert_with(|| center_of_mass(&self.model, d)).0 .0[k],
                 Quantity::ComVel(k) => com.get_or_insert_with(|| center_of_mass(&self.model, d)).1 .0[k],
+                Quantity::Grf(side, k) => reaction[side].get_or_insert_with(|| musco_dynamics::contact::ground_reaction(&self.model, d, ['r', 'l'][side])).0 .0[k],
+                Quantity::Cop(side, k) => reaction[side].get_or_insert_with(|| musco_dynamics::contact::ground_reaction(&self.model, d, ['r', 'l'][side])).1 .0[k],
                 Quantity::Time | Quantity::Parameter(_) | Quantity::Control(_) | Quantity::External(_) => continue,
             };
             s.outputs[vr as usize] = v;
@@ -575,7 +578,13 @@ impl Instance {
                         self.sim.outputs_current = !self.table.has_feedthrough && self.sim.outputs_current;
                     }
                 }
-                Quantity::External(i) => self.sim.external[i] = v,
+                Quantity::External(i) => {
+                    if self.sim.external[i] != v {
+                        self.sim.external[i] = v;
+                        // the contact outputs depend on the platform's place and velocity at once
+                        self.sim.outputs_current = !self.table.has_feedthrough && self.sim.outputs_current;
+                    }
+                }
                 _ => unreachable!("checked above"),
             }
         }

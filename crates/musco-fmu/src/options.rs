@@ -7,7 +7,7 @@
 //!
 //! ```text
 //! model = arm26.osim
-//! outputs = q,u,activation,fiber_length,fiber_velocity,tendon_force,mtu_length,com
+//! outputs = q,u,activation,fiber_length,fiber_velocity,tendon_force,mtu_length,com,contact
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -34,11 +34,13 @@ pub enum OutputGroup {
     MtuLength,
     /// `com.pos.x|y|z`, `com.vel.x|y|z`
     Com,
+    /// `grf.r|l.x|y|z`, `cop.r|l.x|y|z` (models with contact forces only)
+    Contact,
 }
 
 impl OutputGroup {
     /// Every group, in table order.
-    pub const ALL: [OutputGroup; 8] = [
+    pub const ALL: [OutputGroup; 9] = [
         OutputGroup::Q,
         OutputGroup::U,
         OutputGroup::Activation,
@@ -47,6 +49,7 @@ impl OutputGroup {
         OutputGroup::TendonForce,
         OutputGroup::MtuLength,
         OutputGroup::Com,
+        OutputGroup::Contact,
     ];
 
     /// The group's name (the prefix of its variables).
@@ -60,6 +63,7 @@ impl OutputGroup {
             OutputGroup::TendonForce => "tendon_force",
             OutputGroup::MtuLength => "mtu_length",
             OutputGroup::Com => "com",
+            OutputGroup::Contact => "contact",
         }
     }
 

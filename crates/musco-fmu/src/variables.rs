@@ -101,6 +101,10 @@ pub enum Quantity {
     /// whole-body centre of mass, axis 0..3
     ComPos(usize),
     ComVel(usize),
+    /// ground reaction force on a foot (side 0 = r, 1 = l), axis 0..3
+    Grf(usize, usize),
+    /// its centre of pressure (force-plate definition), axis 0..3
+    Cop(usize, usize),
 }
 
 /// What an external (non-actuator) input sets in the plant's `Data`; held
@@ -337,6 +341,36 @@ impl VariableTable {
                     for (k, axis) in ["x", "y", "z"].iter().enumerate() {
                         let vr = push(&mut t, base(format!("com.vel.{axis}"), Quantity::ComVel(k), Causality::Output, Variability::Continuous, Some("m/s"), format!("velocity of the whole-body centre of mass, {axis} in ground")));
                         t.output_vr.push(vr);
+                    }
+                }
+                OutputGroup::Contact => {
+                    if model.contact_forces.is_empty() {
+                        continue;
+                    }
+                    // Contact forces depend directly on the platform's place and velocity inputs.
+                    let platform_inputs: Vec<u32> = t
+                        .external
+                        .iter()
+                        .zip(&t.external_vr)
+                        .filter(|(e, _)| matches!(e, External::PlatformPos(_) | External::PlatformVel(_)))
+                        .map(|(_, &vr)| vr)
+                        .collect();
+                    for (side_i, side) in ["r", "l"].iter().enumerate() {
+                        for (k, axis) in AXES.iter().enumerate() {
+                            let mut v = base(format!("grf.{side}.{axis}"), Quantity::Grf(side_i, k), Causality::Output, Variability::Continuous, Some("N"), format!("ground reaction force on the {} foot (floor contacts of its spheres), {axis} in ground", if side_i == 0 { "right" } else { "left" }));
+                            v.depends_on.clone_from(&platform_inputs);
+                            let vr = push(&mut t, v);
+                            t.output_vr.push(vr);
+                        }
+                        for (k, axis) in AXES.iter().enumerate() {
+                            let mut v = base(format!("cop.{side}.{axis}"), Quantity::Cop(side_i, k), Causality::Output, Variability::Continuous, Some("m"), format!("centre of pressure of the {} foot on the floor (force-plate definition; NaN when the foot does not push on it), {axis} in ground", if side_i == 0 { "right" } else { "left" }));
+                            v.depends_on.clone_from(&platform_inputs);
+                            let vr = push(&mut t, v);
+                            t.output_vr.push(vr);
+                        }
+                    }
+                    if !platform_inputs.is_empty() {
+                        t.has_feedthrough = true;
                     }
                 }
                 muscle_group => {
