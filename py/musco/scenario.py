@@ -734,6 +734,18 @@ def _make_disturbance(t: _Table, sc: Scenario, fmu_inputs: list[str]) -> _ForceP
 # --------------------------------------------------------------------------- metrics, figures
 
 
+def metric_series(sc: Scenario, result: Any) -> tuple[str, np.ndarray] | None:
+    """(coordinate, angle [deg] over time) the metrics are about: ``q.<coordinate>``
+    plus the weighted ``metrics.plus`` outputs; None without such an output."""
+    coord = sc.metric_coordinate
+    if coord is None:
+        qs = [n for n in result.output_names if n.startswith("q.")]
+        coord = qs[0][2:] if qs else None
+    if coord is None or f"q.{coord}" not in result.output_names or not len(result.time):
+        return None
+    return coord, np.degrees(result[f"q.{coord}"] + sum((w * result[n] for n, w in sc.metric_plus.items()), 0.0))
+
+
 def compute_metrics(sc: Scenario, result: Any) -> dict[str, Any]:
     m: dict[str, Any] = {
         "scenario": sc.name,
@@ -748,12 +760,9 @@ def compute_metrics(sc: Scenario, result: Any) -> dict[str, Any]:
         "controller_time_per_step_s": result.controller_time_per_step,
         "steps_retried": result.steps_retried,
     }
-    coord = sc.metric_coordinate
-    if coord is None:
-        qs = [n for n in result.output_names if n.startswith("q.")]
-        coord = qs[0][2:] if qs else None
-    if coord is not None and f"q.{coord}" in result.output_names and len(result.time):
-        theta = np.degrees(result[f"q.{coord}"] + sum((w * result[n] for n, w in sc.metric_plus.items()), 0.0))
+    series = metric_series(sc, result)
+    if series is not None:
+        coord, theta = series
         err = theta - sc.metric_target_deg
         a = np.abs(err)
         outside = np.nonzero(a >= sc.metric_tolerance_deg)[0]
@@ -778,7 +787,10 @@ def compute_metrics(sc: Scenario, result: Any) -> dict[str, Any]:
     return m
 
 
-def write_figures(folder: Path, result: Any) -> list[Path]:
+def write_figures(folder: Path, result: Any, metric: tuple[str, np.ndarray, float, float] | None = None) -> list[Path]:
+    """angle.png (with ``metric`` = (label, angle [deg], target, tolerance): a
+    panel of the metric's angle against its target and tolerance band above
+    the coordinates), activations.png, fiber_lengths.png."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -794,7 +806,17 @@ def write_figures(folder: Path, result: Any) -> list[Path]:
     files = []
     for fname, prefix, ylabel, conv in groups:
         cols = [n for n in result.output_names if n.startswith(prefix)]
-        fig, ax = plt.subplots(figsize=(7, 3.5), dpi=100)
+        if fname == "angle" and metric is not None:
+            fig, (top, ax) = plt.subplots(2, 1, figsize=(7, 6), dpi=100, sharex=True, height_ratios=(1, 1.4))
+            label, theta, target, tol = metric
+            top.axhspan(target - tol, target + tol, color="tab:green", alpha=0.15, label=f"±{tol:g}°")
+            top.axhline(target, color="tab:green", lw=0.8)
+            top.plot(t, theta, color="k", lw=1.2, label=label)
+            top.set_ylabel("metric [deg]")
+            top.legend(loc="best", fontsize="small")
+            top.grid(True, alpha=0.3)
+        else:
+            fig, ax = plt.subplots(figsize=(7, 3.5), dpi=100)
         for c in cols:
             y = result[c]
             ax.plot(t, conv(y) if conv is not None else y, label=c[len(prefix):])
@@ -949,7 +971,10 @@ def run_scenario(path: str | os.PathLike[str], out: str | os.PathLike[str] | Non
     (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True, allow_nan=False) + "\n",
                                           encoding="utf-8")
     if sc.figures and len(result.time):
-        files = write_figures(out_dir / "figures", result)
+        series = metric_series(sc, result)
+        label = None if series is None else " + ".join([series[0], *(n[2:] if n.startswith("q.") else n for n in sc.metric_plus)])
+        files = write_figures(out_dir / "figures", result,
+                              None if series is None else (label, series[1], sc.metric_target_deg, sc.metric_tolerance_deg))
         log(f"figures: {', '.join(str(f) for f in files)}")
     if result.error is not None:
         log(f"run stopped at t = {metrics['t_end']}: {result.error}")
