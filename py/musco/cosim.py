@@ -74,15 +74,18 @@ class CoSimResult:
     steps_retried: int = 0
     #: of which inside the controllers' and disturbances' calls [s]
     controller_time: float = 0.0
+    #: of which instantiating and initialising the FMU (model loading, muscle
+    #: equilibrium) and terminating and freeing it [s]
+    init_time: float = 0.0
 
     @property
     def master_time_per_step(self) -> float:
         """The master's own cost per communication step [s]: loop, buffers and
-        FMI get/set calls (wall time minus the time inside doStep and inside
-        the controllers' and disturbances' calls; FMU instantiation and
-        initialisation included)."""
+        FMI get/set calls (wall time minus the time inside doStep, inside the
+        controllers' and disturbances' calls and in the FMU's instantiation,
+        initialisation, termination and release)."""
         n = max(len(self.time) - 1, 1)
-        return (self.wall_time - self.plant_time - self.controller_time) / n
+        return (self.wall_time - self.init_time - self.plant_time - self.controller_time) / n
 
     @property
     def controller_time_per_step(self) -> float:
@@ -250,6 +253,7 @@ class CoSimulation:
         retried = 0
         plant = 0.0
         ctrl_time = 0.0
+        init_time = 0.0
         clock = _time.perf_counter
         t0_wall = clock()
         try:
@@ -265,6 +269,7 @@ class CoSimulation:
                     fmu.setReal([v.valueReference], [float(value)])
             fmu.enterInitializationMode()
             fmu.exitInitializationMode()
+            init_time = clock() - t0_wall
             comp = fmu.component
             in_index = {name: i for i, name in enumerate(self._in.names)}
             no_inputs = np.zeros(0)
@@ -302,6 +307,7 @@ class CoSimulation:
             error = f"{type(e).__name__}: {e}"
             self._log("co-simulation stopped:", error)
         finally:
+            t_down = clock()
             try:
                 fmu.terminate()
             except Exception:  # noqa: BLE001
@@ -310,10 +316,11 @@ class CoSimulation:
                 fmu.freeInstance()
             except Exception:  # noqa: BLE001
                 pass
+            init_time += clock() - t_down
         wall = clock() - t0_wall
         return CoSimResult(time[:done], list(self._out.names), outputs[:done], list(self._in.names), inputs[:done],
                            error=error, wall_time=wall, plant_time=plant, steps_retried=retried,
-                           controller_time=ctrl_time)
+                           controller_time=ctrl_time, init_time=init_time)
 
     def _do_step(self, fmu: Any, exc: type, t: float, h: float) -> int:
         """One communication step, with optional rollback; returns retries."""

@@ -758,6 +758,7 @@ def compute_metrics(sc: Scenario, result: Any) -> dict[str, Any]:
         "plant_time_s": result.plant_time,
         "master_time_per_step_s": result.master_time_per_step,
         "controller_time_per_step_s": result.controller_time_per_step,
+        "fmu_init_time_s": result.init_time,
         "steps_retried": result.steps_retried,
     }
     series = metric_series(sc, result)
