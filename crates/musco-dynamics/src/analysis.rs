@@ -28,23 +28,54 @@ pub fn muscle_length(model: &Model, data: &mut Data, m: usize, q: &[f64]) -> f64
     data.mtu_length[m]
 }
 
-/// Moment arm [m or dimensionless] of muscle `m` about coordinate `c` at `q`.
-pub fn moment_arm(model: &Model, data: &mut Data, m: usize, c: usize, q: &[f64]) -> f64 {
-    let nq = model.nq();
-    // Coupling vector from the velocity constraints.
+/// Coupling vector ξ_c at `q`: u = e_c projected onto the velocity
+/// constraints and scaled so that u_c = 1 (leaves `data.u` changed).
+fn coupling_vector(model: &Model, data: &mut Data, q: &[f64], c: usize) -> Vec<f64> {
     data.q.copy_from_slice(q);
     data.u.iter_mut().for_each(|u| *u = 0.0);
     data.u[c] = 1.0;
     project_speeds(model, data, Some(c));
     let uc = data.u[c];
-    let mut xi = data.u.clone();
-    xi.iter_mut().for_each(|x| *x /= uc);
-    set_pose(model, data, q);
-    eval_path(model, data, m);
+    data.u.iter().map(|x| x / uc).collect()
+}
+
+/// Generalised force of a unit tension along path `m` as last evaluated:
+/// the Jᵀf part into `gen`, the MovingPathPoint terms left in `data.tau`.
+fn unit_tension_force(model: &Model, data: &mut Data, m: usize, gen: &mut [f64]) {
     data.body_f.iter_mut().for_each(|f| *f = Force::ZERO);
     data.tau.iter_mut().for_each(|t| *t = 0.0);
     apply_tension(data, m, 1.0);
+    body_forces_to_generalized(model, data, gen);
+}
+
+/// Moment arm [m or dimensionless] of muscle `m` about coordinate `c` at `q`.
+pub fn moment_arm(model: &Model, data: &mut Data, m: usize, c: usize, q: &[f64]) -> f64 {
+    let nq = model.nq();
+    let xi = coupling_vector(model, data, q, c);
+    set_pose(model, data, q);
+    eval_path(model, data, m);
     let mut gen = vec![0.0; nq];
-    body_forces_to_generalized(model, data, &mut gen);
+    unit_tension_force(model, data, m, &mut gen);
     (0..nq).map(|k| xi[k] * (gen[k] + data.tau[k])).sum()
+}
+
+/// Moment arms of every muscle about each coordinate in `coords` at `q`,
+/// row-major (coords.len() × na), each as [`moment_arm`] computes it, with
+/// one position pass and one path evaluation per muscle for all of them
+/// (ξ_c = e_c is used directly when the model has no velocity constraints).
+pub fn moment_arm_matrix(model: &Model, data: &mut Data, q: &[f64], coords: &[usize], out: &mut [f64]) {
+    let (nq, na) = (model.nq(), model.na());
+    let xi: Vec<Option<Vec<f64>>> = coords.iter().map(|&c| (!data.gb.is_empty()).then(|| coupling_vector(model, data, q, c))).collect();
+    set_pose(model, data, q);
+    let mut gen = vec![0.0; nq];
+    for m in 0..na {
+        eval_path(model, data, m);
+        unit_tension_force(model, data, m, &mut gen);
+        for (row, (&c, x)) in coords.iter().zip(&xi).enumerate() {
+            out[row * na + m] = match x {
+                None => gen[c] + data.tau[c],
+                Some(x) => (0..nq).map(|k| x[k] * (gen[k] + data.tau[k])).sum(),
+            };
+        }
+    }
 }

@@ -2,15 +2,15 @@
 //! and inverse dynamics, so that one frame is a few native calls: the
 //! moment-arm matrix, every muscle's rigid-tendon active force, the
 //! generalised forces a motion requires under applied loads, and the
-//! generalised forces of individual loads (Jᵀ). Each reuses the model's
+//! generalised forces of individual loads (Jᵀ); the moment-arm matrix is
+//! `musco_dynamics::analysis::moment_arm_matrix`. Each reuses the model's
 //! `Data` and musco-dynamics' kinematics, path, RNEA and moment-arm code;
 //! the results are those of the one-muscle / one-pair functions, computed
 //! with one position (and velocity) pass per call.
 
-use musco_dynamics::constraints::project_speeds;
 use musco_dynamics::crba::body_inertias;
 use musco_dynamics::kinematics::{fwd_position, fwd_velocity};
-use musco_dynamics::path::{apply_tension, eval_path};
+use musco_dynamics::path::eval_path;
 use musco_dynamics::rnea::{body_forces_to_generalized, rnea};
 use musco_dynamics::spatial::Force;
 use musco_dynamics::Data;
@@ -31,52 +31,6 @@ pub struct Load {
 fn spatial(load: &Load, point_in_ground: Vec3) -> Force {
     let f = Force::at_point(point_in_ground, load.force);
     Force { n: f.n + load.torque, f: f.f }
-}
-
-/// Coupling vectors ξ_c (u = e_c projected onto the velocity constraints,
-/// scaled so that u_c = 1), one per requested coordinate, as
-/// `analysis::moment_arm` computes them; `None` when ξ_c = e_c.
-fn coupling_vectors(model: &Model, data: &mut Data, q: &[f64], coords: &[usize]) -> Vec<Option<Vec<f64>>> {
-    coords
-        .iter()
-        .map(|&c| {
-            if data.gb.is_empty() {
-                return None;
-            }
-            data.q.copy_from_slice(q);
-            data.u.iter_mut().for_each(|u| *u = 0.0);
-            data.u[c] = 1.0;
-            project_speeds(model, data, Some(c));
-            let uc = data.u[c];
-            Some(data.u.iter().map(|x| x / uc).collect())
-        })
-        .collect()
-}
-
-/// Moment arms of every muscle about each coordinate in `coords` at `q`,
-/// row-major (coords.len() × na), as `analysis::moment_arm` (OpenSim's
-/// `computeMomentArm`): r = ξᵀ·(Jᵀf + moving-point terms) of a unit tension.
-pub fn moment_arm_matrix(model: &Model, data: &mut Data, q: &[f64], coords: &[usize], out: &mut [f64]) {
-    let (nq, na) = (model.nq(), model.na());
-    let xi = coupling_vectors(model, data, q, coords);
-    data.q.copy_from_slice(q);
-    data.u.iter_mut().for_each(|u| *u = 0.0);
-    fwd_position(model, data);
-    fwd_velocity(model, data);
-    let mut gen = vec![0.0; nq];
-    for m in 0..na {
-        eval_path(model, data, m);
-        data.body_f.iter_mut().for_each(|f| *f = Force::ZERO);
-        data.tau.iter_mut().for_each(|t| *t = 0.0);
-        apply_tension(data, m, 1.0);
-        body_forces_to_generalized(model, data, &mut gen);
-        for (row, (&c, x)) in coords.iter().zip(&xi).enumerate() {
-            out[row * na + m] = match x {
-                None => gen[c] + data.tau[c],
-                Some(x) => (0..nq).map(|k| x[k] * (gen[k] + data.tau[k])).sum(),
-            };
-        }
-    }
 }
 
 /// Rigid-tendon active fibre force along the tendon of every muscle at

@@ -375,7 +375,7 @@ impl NativeModel {
         };
         let na = model.na();
         let mut out = vec![0.0; coords.len() * na];
-        py.detach(|| guarded("moment_arm_matrix", || frame::moment_arm_matrix(model, &mut self.scratch.lock().unwrap_or_else(|e| e.into_inner()), q, &coords, &mut out)))?;
+        py.detach(|| guarded("moment_arm_matrix", || analysis::moment_arm_matrix(model, &mut self.scratch.lock().unwrap_or_else(|e| e.into_inner()), q, &coords, &mut out)))?;
         out.into_pyarray(py).reshape([coords.len(), na])
     }
 
