@@ -111,10 +111,11 @@ impl<'c, 'a, 'i> Props<'c, 'a, 'i> {
     /// The component's property element, else that of the model's default
     /// object of its type (see [`Ctx::defaults`]).
     pub fn get(&self, field: &str) -> Option<Node<'a, 'i>> {
-        child(self.node, field).or_else(|| {
-            let id = *self.ctx.defaults.get(&self.ctype)?;
-            child(self.node.document().get_node(id)?, field)
-        })
+        child(self.node, field).or_else(|| child(self.default_object()?, field))
+    }
+    /// The model's default object of this component's type (see [`Ctx::defaults`]).
+    pub fn default_object(&self) -> Option<Node<'a, 'i>> {
+        self.node.document().get_node(*self.ctx.defaults.get(&self.ctype)?)
     }
     pub fn f64_or(&self, field: &str, default: f64) -> Result<f64, ModelError> {
         match self.get(field) {
@@ -162,7 +163,7 @@ impl<'c, 'a, 'i> Props<'c, 'a, 'i> {
     /// Fails on any child element not in `known` (and not cosmetic), of the
     /// component or of the model's default object of its type.
     pub fn only(&self, known: &[&str]) -> Result<(), ModelError> {
-        let default = self.ctx.defaults.get(&self.ctype).and_then(|id| self.node.document().get_node(*id));
+        let default = self.default_object();
         for (c, from_default) in elements(self.node).map(|c| (c, false)).chain(default.into_iter().flat_map(elements).map(|c| (c, true))) {
             let t = c.tag_name().name();
             if !known.contains(&t) && !COSMETIC.contains(&t) {
@@ -1221,7 +1222,7 @@ fn parse_muscle(b: &Builder, coords: &[Coordinate], f: Node) -> Result<Muscle, M
     // The component's own properties, then those of the model's default
     // object of its type that it leaves out (see `Ctx::defaults`).
     let own: Vec<Node> = elements(f).collect();
-    let inherited = ctx.defaults.get(&p.ctype).and_then(|id| f.document().get_node(*id)).into_iter().flat_map(elements);
+    let inherited = p.default_object().into_iter().flat_map(elements);
     let inherited: Vec<Node> = inherited.filter(|d| d.tag_name().name() != "GeometryPath" && !own.iter().any(|c| c.tag_name() == d.tag_name())).collect();
     for c in own.into_iter().chain(inherited) {
         let t = c.tag_name().name();
