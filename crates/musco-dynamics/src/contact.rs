@@ -45,8 +45,6 @@ fn apply(model: &Model, data: &mut Data, gs: usize, gh: usize, f: &mc::ContactFo
         return;
     }
     data.contact_force[gs] += fs;
-    data.contact_normal_force[gs] += f.normal_force;
-    data.contact_point[gs] += p * f.normal_force;
     data.contact_moment[gs] += p.cross(fs);
     data.contact_halfspace[gs] = Some(gh);
 }
@@ -59,8 +57,6 @@ pub fn fwd_contact(model: &Model, data: &mut Data) {
     }
     for g in 0..model.contact_geometry.len() {
         data.contact_force[g] = Vec3::ZERO;
-        data.contact_normal_force[g] = 0.0;
-        data.contact_point[g] = Vec3::ZERO;
         data.contact_moment[g] = Vec3::ZERO;
         data.contact_halfspace[g] = None;
     }
@@ -87,13 +83,6 @@ pub fn fwd_contact(model: &Model, data: &mut Data) {
                 let f = mc::calc_smooth_sphere_halfspace(contact, &ph, &ps);
                 apply(model, data, *sphere, *half_space, &f, true);
             }
-        }
-    }
-    // Each sphere's contact point: normal-force-weighted mean of its contacts' points.
-    for g in 0..model.contact_geometry.len() {
-        let n = data.contact_normal_force[g];
-        if n > 0.0 {
-            data.contact_point[g] = data.contact_point[g] * (1.0 / n);
         }
     }
 }

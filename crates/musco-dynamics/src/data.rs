@@ -137,10 +137,6 @@ pub struct Data {
     pub platform_acc: Vec3,
     /// per contact geometry: total contact force on it when it is a sphere [N] (ng)
     pub contact_force: Vec<Vec3>,
-    /// per contact geometry: total normal force [N] (ng)
-    pub contact_normal_force: Vec<f64>,
-    /// per contact geometry: normal-force-weighted contact point [m] (ng)
-    pub contact_point: Vec<Vec3>,
     /// per contact geometry: Σ p × f of its ground contacts about the
     /// ground origin [N·m], and the half-space it last touched
     pub contact_moment: Vec<Vec3>,
@@ -231,8 +227,6 @@ impl Data {
             platform_vel: Vec3::ZERO,
             platform_acc: Vec3::ZERO,
             contact_force: vec![Vec3::ZERO; model.contact_geometry.len()],
-            contact_normal_force: vec![0.0; model.contact_geometry.len()],
-            contact_point: vec![Vec3::ZERO; model.contact_geometry.len()],
             contact_moment: vec![Vec3::ZERO; model.contact_geometry.len()],
             contact_halfspace: vec![None; model.contact_geometry.len()],
             contact_placements: model
