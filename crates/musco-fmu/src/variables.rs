@@ -355,18 +355,20 @@ impl VariableTable {
                         .filter(|(e, _)| matches!(e, External::PlatformPos(_) | External::PlatformVel(_)))
                         .map(|(_, &vr)| vr)
                         .collect();
-                    for (side_i, side) in ["r", "l"].iter().enumerate() {
-                        for (k, axis) in AXES.iter().enumerate() {
-                            let mut v = base(format!("grf.{side}.{axis}"), Quantity::Grf(side_i, k), Causality::Output, Variability::Continuous, Some("N"), format!("ground reaction force on the {} foot (floor contacts of its spheres), {axis} in ground", if side_i == 0 { "right" } else { "left" }));
-                            v.depends_on.clone_from(&platform_inputs);
-                            let vr = push(&mut t, v);
-                            t.output_vr.push(vr);
-                        }
-                        for (k, axis) in AXES.iter().enumerate() {
-                            let mut v = base(format!("cop.{side}.{axis}"), Quantity::Cop(side_i, k), Causality::Output, Variability::Continuous, Some("m"), format!("centre of pressure of the {} foot on the floor (force-plate definition; NaN when the foot does not push on it), {axis} in ground", if side_i == 0 { "right" } else { "left" }));
-                            v.depends_on.clone_from(&platform_inputs);
-                            let vr = push(&mut t, v);
-                            t.output_vr.push(vr);
+                    type Make = fn(usize, usize) -> Quantity;
+                    let kinds: [(&str, Make, &'static str, &str); 2] = [
+                        ("grf", Quantity::Grf, "N", "ground reaction force on the {foot} foot (floor contacts of its spheres)"),
+                        ("cop", Quantity::Cop, "m", "centre of pressure of the {foot} foot on the floor (force-plate definition; NaN when the foot does not push on it)"),
+                    ];
+                    for (side_i, (side, foot)) in [("r", "right"), ("l", "left")].into_iter().enumerate() {
+                        for (prefix, make, unit, what) in kinds {
+                            for (k, axis) in AXES.iter().enumerate() {
+                                let d = format!("{}, {axis} in ground", what.replace("{foot}", foot));
+                                let mut v = base(format!("{prefix}.{side}.{axis}"), make(side_i, k), Causality::Output, Variability::Continuous, Some(unit), d);
+                                v.depends_on.clone_from(&platform_inputs);
+                                let vr = push(&mut t, v);
+                                t.output_vr.push(vr);
+                            }
                         }
                     }
                     if !platform_inputs.is_empty() {
