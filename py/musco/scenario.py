@@ -734,19 +734,22 @@ def _make_disturbance(t: _Table, sc: Scenario, fmu_inputs: list[str]) -> _ForceP
 # --------------------------------------------------------------------------- metrics, figures
 
 
-def metric_series(sc: Scenario, result: Any) -> tuple[str, np.ndarray] | None:
-    """(coordinate, angle [deg] over time) the metrics are about: ``q.<coordinate>``
-    plus the weighted ``metrics.plus`` outputs; None without such an output."""
+def metric_series(sc: Scenario, result: Any) -> tuple[str, str, np.ndarray] | None:
+    """(coordinate, label, angle [deg] over time) the metrics are about:
+    ``q.<coordinate>`` plus the weighted ``metrics.plus`` outputs (the label
+    names them all); None without such an output."""
     coord = sc.metric_coordinate
     if coord is None:
         qs = [n for n in result.output_names if n.startswith("q.")]
         coord = qs[0][2:] if qs else None
     if coord is None or f"q.{coord}" not in result.output_names or not len(result.time):
         return None
-    return coord, np.degrees(result[f"q.{coord}"] + sum((w * result[n] for n, w in sc.metric_plus.items()), 0.0))
+    label = " + ".join([coord, *(n[2:] if n.startswith("q.") else n for n in sc.metric_plus)])
+    return coord, label, np.degrees(result[f"q.{coord}"] + sum((w * result[n] for n, w in sc.metric_plus.items()), 0.0))
 
 
-def compute_metrics(sc: Scenario, result: Any) -> dict[str, Any]:
+def compute_metrics(sc: Scenario, result: Any, series: tuple[str, str, np.ndarray] | None = None) -> dict[str, Any]:
+    """The run's metrics; ``series`` is :func:`metric_series`'s result if already computed."""
     m: dict[str, Any] = {
         "scenario": sc.name,
         "completed": result.completed,
@@ -761,9 +764,10 @@ def compute_metrics(sc: Scenario, result: Any) -> dict[str, Any]:
         "fmu_init_time_s": result.init_time,
         "steps_retried": result.steps_retried,
     }
-    series = metric_series(sc, result)
+    if series is None:
+        series = metric_series(sc, result)
     if series is not None:
-        coord, theta = series
+        coord, _, theta = series
         err = theta - sc.metric_target_deg
         a = np.abs(err)
         outside = np.nonzero(a >= sc.metric_tolerance_deg)[0]
@@ -940,7 +944,8 @@ def run_scenario(path: str | os.PathLike[str], out: str | os.PathLike[str] | Non
                           controllers=[tap, *controllers], disturbances=disturbances, rollback=sc.rollback,
                           logger=log) as cs:
             result = cs.run(sc.t_start + n_steps * sc.step, t_start=sc.t_start)
-        metrics = compute_metrics(sc, result)
+        series = metric_series(sc, result)
+        metrics = compute_metrics(sc, result, series)
         if publisher is not None:
             if result.error is not None:
                 publisher.error(float(result.time[-1]) if len(result.time) else None, result.error)
@@ -972,19 +977,16 @@ def run_scenario(path: str | os.PathLike[str], out: str | os.PathLike[str] | Non
     (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True, allow_nan=False) + "\n",
                                           encoding="utf-8")
     if sc.figures and len(result.time):
-        series = metric_series(sc, result)
-        label = None if series is None else " + ".join([series[0], *(n[2:] if n.startswith("q.") else n for n in sc.metric_plus)])
         files = write_figures(out_dir / "figures", result,
-                              None if series is None else (label, series[1], sc.metric_target_deg, sc.metric_tolerance_deg))
+                              None if series is None else (series[1], series[2], sc.metric_target_deg, sc.metric_tolerance_deg))
         log(f"figures: {', '.join(str(f) for f in files)}")
     if result.error is not None:
         log(f"run stopped at t = {metrics['t_end']}: {result.error}")
     summary = (f"{out_dir}: {metrics['steps']} steps, master {1e6 * result.master_time_per_step:.1f} µs/step "
                f"(controllers {1e6 * result.controller_time_per_step:.1f} µs/step)")
-    if "max_abs_error_deg" in metrics:
+    if series is not None:
         rec = metrics["time_to_recover_s"]
-        label = " + ".join([metrics["coordinate"], *(n[2:] if n.startswith("q.") else n for n in metrics["plus"])])
-        summary += (f", max |{label} − target| {metrics['max_abs_error_deg']:.3g}°, "
+        summary += (f", max |{series[1]} − target| {metrics['max_abs_error_deg']:.3g}°, "
                     f"RMS {metrics['rms_error_deg']:.3g}°, "
                     + (f"recovered (|err| < {sc.metric_tolerance_deg:g}° from then on) after {rec:.3f} s"
                        if rec is not None else "not recovered"))
