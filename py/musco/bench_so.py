@@ -114,9 +114,10 @@ def default_case(start: float = 0.6, end: float = 1.0, case_dir: str | os.PathLi
 
 
 def _opensim() -> Any:
-    import opensim
+    """The ``opensim`` module, quiet (no opensim.log), or an ImportError saying how to install it."""
+    from .oracle.opensim_forward import _opensim as oracle_opensim
 
-    return opensim
+    return oracle_opensim()
 
 
 # --------------------------------------------------------------------------
