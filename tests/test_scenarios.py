@@ -351,6 +351,36 @@ def test_arm_pole_model_loads_in_opensim() -> None:
     assert model.getCoordinateSet().get("pole_angle").getValue(state) == 0.0
 
 
+@pytest.mark.opensim
+def test_arm_pole_metric_is_the_pole_tilt_in_ground() -> None:
+    """The scenario's metric, pole_angle + r_shoulder_elev + r_elbow_flex against
+    90°, is the pole's tilt from vertical as OpenSim places the pole (its axis
+    projected on the ground x–y plane), at poses off the start pose."""
+    import math
+    import tomllib
+
+    import opensim
+
+    metrics = tomllib.loads(ARM_POLE_SCENARIO.read_text())["metrics"]
+    assert metrics["coordinate"] == "pole_angle" and metrics["target"] == 90.0
+    weights = {k.removeprefix("q."): w for k, w in metrics["plus"].items()}
+    model = opensim.Model(str(ARM_POLE))
+    state = model.initSystem()
+    cs = model.getCoordinateSet()
+    pole = model.getBodySet().get("pole")
+    for sh, el, pa in [(0.1, 1.45, 0.05), (-0.2, 1.8, -0.3), (0.3, 1.2, 0.2)]:
+        values = {"r_shoulder_elev": sh, "r_elbow_flex": el, "pole_angle": pa}
+        for name, v in values.items():
+            cs.get(name).setValue(state, v, False)
+        model.realizePosition(state)
+        r = pole.getTransformInGround(state).R()
+        axis = [r.get(i, 1) for i in range(3)]  # the pole's own y axis in ground
+        tilt = math.degrees(math.atan2(-axis[0], axis[1]))
+        metric = math.degrees(pa + sum(w * values[n] for n, w in weights.items())) - metrics["target"]
+        assert metric == pytest.approx(tilt, abs=1e-9), values
+        assert abs(axis[2]) < 1e-12  # the pole stays in the x–y plane
+
+
 MAX_TILT_3S = 1.14  # [deg]; measured 1.09° (pin angle alone: 1.09°)
 
 
